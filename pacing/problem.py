@@ -1,0 +1,297 @@
+"""Who rides what where: frozen, checked dataclasses for a pursuit problem.
+
+Defaults are the paper's Table 1 where the paper gives a value (Lukes, Hart & Haake 2012) and
+marked estimates elsewhere; ``shared/reference/published-figures.md`` lists the sources.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from pacing import atmosphere, physics
+from pacing.velodrome import Velodrome
+
+
+def _check_range(section: str, name: str, value, low: float, high: float, *, open_low=False):
+    """Raise ValueError naming ``section.name`` unless ``low <= value <= high``."""
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if ok:
+        ok = (low < value if open_low else low <= value) and value <= high
+    if not ok:
+        bracket = "(" if open_low else "["
+        raise ValueError(f"{section}.{name} must be in {bracket}{low:g}, {high:g}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class Rider:
+    """The rider: body, aerodynamics and energy."""
+
+    mass_kg: float = 80.0
+    """Rider's mass m_c [kg] (Lukes et al. 2012, Table 1)."""
+    cda_m2: float | None = 0.19
+    """Drag area C_D A [m^2]; estimate for an elite pursuit position (the paper's is
+    confidential). ``None`` to use eq. 15 with ``height_m`` and ``drag_coefficient``."""
+    height_m: float | None = None
+    """Rider's height H [m], for the frontal-area estimate of eq. 15."""
+    drag_coefficient: float | None = None
+    """Drag coefficient C_D [-], with eq. 15's frontal area when no CdA is given."""
+    com_height_m: float = 1.0
+    """Centre-of-mass height above the tyre contact line, L_m [m] (estimate; models take
+    0.9-1.1 m, no measured source)."""
+    cp_w: float = 460.0
+    """Critical power CP [W] (estimate; elite pursuiters 440-500 W)."""
+    w_prime_j: float = 25000.0
+    """Work capacity above CP, W' [J] (estimate; elite 20-35 kJ)."""
+    peak_power_w: float = 1500.0
+    """Peak pedalling power at the optimal cadence [W] (estimate; a coach quotes 1,300-1,400 W
+    at the start of a pursuit)."""
+    optimal_cadence_rpm: float = 120.0
+    """Cadence of peak power [rpm]; the linear torque-cadence limit reaches zero at twice it."""
+    power_limit_falls_with_w_prime: bool = False
+    """Three-parameter CP model: the pedalling limit above CP shrinks in proportion to W'
+    balance, ``CP + (P_leg - CP) W'bal / W'``."""
+
+    def __post_init__(self):
+        _check_range("rider", "mass_kg", self.mass_kg, 30.0, 150.0)
+        if self.cda_m2 is None:
+            if self.height_m is None or self.drag_coefficient is None:
+                raise ValueError(
+                    "rider needs cda_m2, or height_m and drag_coefficient for eq. 15's frontal area"
+                )
+        else:
+            _check_range("rider", "cda_m2", self.cda_m2, 0.05, 1.0)
+        if self.height_m is not None:
+            _check_range("rider", "height_m", self.height_m, 1.2, 2.3)
+        if self.drag_coefficient is not None:
+            _check_range("rider", "drag_coefficient", self.drag_coefficient, 0.2, 2.0)
+        _check_range("rider", "com_height_m", self.com_height_m, 0.3, 1.6)
+        _check_range("rider", "cp_w", self.cp_w, 50.0, 1000.0)
+        _check_range("rider", "w_prime_j", self.w_prime_j, 1000.0, 100000.0)
+        _check_range("rider", "peak_power_w", self.peak_power_w, 200.0, 3500.0)
+        _check_range("rider", "optimal_cadence_rpm", self.optimal_cadence_rpm, 40.0, 200.0)
+        if self.peak_power_w <= self.cp_w:
+            raise ValueError(
+                f"rider.peak_power_w ({self.peak_power_w:g} W) must exceed rider.cp_w "
+                f"({self.cp_w:g} W)"
+            )
+
+    @property
+    def drag_area_m2(self) -> float:
+        """CdA [m^2]: as given, or C_D times eq. 15's frontal area."""
+        if self.cda_m2 is not None:
+            return self.cda_m2
+        return self.drag_coefficient * physics.frontal_area(self.height_m, self.mass_kg)
+
+
+@dataclass(frozen=True)
+class Bike:
+    """The bicycle: mass, efficiencies, fixed gear and tyres."""
+
+    mass_kg: float = 7.8
+    """Bicycle mass m_b [kg] (Lukes et al. 2012, Table 1)."""
+    eta_stiffness: float = 0.985
+    """Frame-stiffness efficiency eta_st [-] (Table 1)."""
+    eta_bearings: float = 0.997
+    """Bearing efficiency eta_b [-] (Table 1)."""
+    eta_drivetrain: float = 0.97
+    """Chain-drive efficiency eta_dt [-] (Table 1)."""
+    chainring_teeth: int = 60
+    """Chainring teeth (estimate; pursuiters ride 58-64)."""
+    sprocket_teeth: int = 14
+    """Rear sprocket teeth (estimate; 14-15)."""
+    wheel_circumference_m: float = 2.096
+    """Rolling circumference of the rear wheel [m] (700x23 tyre, common value)."""
+    rolling_resistance: float = 0.0023
+    """Rolling-resistance coefficient mu_R [-] (Table 1)."""
+    scrub_per_deg: float = physics.SCRUB_PER_DEGREE
+    """Scrub constant mu_S [1/deg] (eq. 16: C_S = 1.097 at 13.5 deg camber)."""
+    lateral_friction: float = 0.8
+    """Tyre-track lateral friction coefficient for the slip check of eq. 17 [-] (sliding
+    friction on dry concrete; no figure for wood was found)."""
+
+    def __post_init__(self):
+        _check_range("bike", "mass_kg", self.mass_kg, 3.0, 30.0)
+        for name in ("eta_stiffness", "eta_bearings", "eta_drivetrain"):
+            _check_range("bike", name, getattr(self, name), 0.5, 1.0)
+        for name in ("chainring_teeth", "sprocket_teeth"):
+            value = getattr(self, name)
+            if isinstance(value, float) and value.is_integer():
+                object.__setattr__(self, name, int(value))
+                value = int(value)
+            if not isinstance(value, int) or isinstance(value, bool) or not 8 <= value <= 80:
+                raise ValueError(f"bike.{name} must be a whole number in [8, 80], got {value!r}")
+        _check_range("bike", "wheel_circumference_m", self.wheel_circumference_m, 1.0, 2.5)
+        _check_range("bike", "rolling_resistance", self.rolling_resistance, 0.0, 0.05)
+        _check_range("bike", "scrub_per_deg", self.scrub_per_deg, 0.0, 0.1)
+        _check_range("bike", "lateral_friction", self.lateral_friction, 0.1, 2.0)
+
+    @property
+    def efficiency(self) -> float:
+        """Overall efficiency eta_st eta_b eta_dt (eq. 4) [-]."""
+        return physics.efficiency(self.eta_stiffness, self.eta_bearings, self.eta_drivetrain)
+
+    @property
+    def development_m(self) -> float:
+        """Distance the wheel rolls per crank revolution [m]."""
+        return self.wheel_circumference_m * self.chainring_teeth / self.sprocket_teeth
+
+    @property
+    def gear_inches(self) -> float:
+        """Gear in inches (wheel diameter times ratio), as track riders quote it."""
+        return self.development_m / math.pi / 0.0254
+
+
+@dataclass(frozen=True)
+class Environment:
+    """The air in the velodrome."""
+
+    temperature_c: float = 18.0
+    """Air temperature [degC] (Table 1)."""
+    relative_humidity_pct: float = 30.0
+    """Relative humidity [%] (Table 1)."""
+    altitude_m: float = 35.0
+    """Venue altitude [m] (Table 1); gives the pressure by eq. 14 when none is measured."""
+    pressure_pa: float | None = None
+    """Measured air pressure [Pa]; ``None`` to use eq. 14 from the altitude."""
+
+    def __post_init__(self):
+        _check_range("environment", "temperature_c", self.temperature_c, -10.0, 50.0)
+        _check_range("environment", "relative_humidity_pct", self.relative_humidity_pct, 0.0, 100.0)
+        _check_range("environment", "altitude_m", self.altitude_m, -500.0, 5000.0)
+        if self.pressure_pa is not None:
+            _check_range("environment", "pressure_pa", self.pressure_pa, 50000.0, 110000.0)
+
+    @property
+    def air_pressure_pa(self) -> float:
+        """Pressure used [Pa]: measured, or from altitude by eq. 14."""
+        if self.pressure_pa is not None:
+            return self.pressure_pa
+        return atmosphere.pressure_from_altitude(self.altitude_m)
+
+    @property
+    def air_density(self) -> float:
+        """Air density by eq. 12-13 [kg/m^3]."""
+        return atmosphere.air_density(
+            self.air_pressure_pa, self.temperature_c, self.relative_humidity_pct / 100
+        )
+
+
+@dataclass(frozen=True)
+class Event:
+    """The race: distance and start."""
+
+    distance_m: float = 4000.0
+    """Race distance on the wheel path [m] (4 km: men's individual pursuit)."""
+    standing_start: bool = True
+    """Start from rest on the pursuit line. Flying starts give ``start_speed_mps``."""
+    start_speed_mps: float = 0.0
+    """Speed at the line for a flying start [m/s]; 0 for a standing start."""
+
+    def __post_init__(self):
+        _check_range("event", "distance_m", self.distance_m, 50.0, 100000.0)
+        if self.standing_start:
+            if self.start_speed_mps != 0:
+                raise ValueError(
+                    f"event.start_speed_mps must be 0 for a standing start, got "
+                    f"{self.start_speed_mps!r} (set standing_start = false for a flying start)"
+                )
+        else:
+            _check_range("event", "start_speed_mps", self.start_speed_mps, 1.0, 30.0)
+
+
+@dataclass(frozen=True)
+class GenericProfile:
+    """A generic pursuit power profile: power against time, linear between points.
+
+    The paper rides a generic profile where no measured one covers the race. Power is held at
+    the last value after the last point. The default is an estimate for the default rider: a
+    hard start easing to a steady power a little above CP.
+    """
+
+    time_s: tuple[float, ...] = (0.0, 4.0, 8.0, 14.0, 20.0, 30.0)
+    """Times of the profile's points [s], strictly increasing from 0."""
+    power_w: tuple[float, ...] = (1300.0, 1250.0, 1000.0, 750.0, 600.0, 545.0)
+    """Power at each point [W]."""
+
+    def __post_init__(self):
+        t = np.asarray(self.time_s, dtype=float)
+        p = np.asarray(self.power_w, dtype=float)
+        if t.ndim != 1 or t.size < 1 or t.size != p.size:
+            raise ValueError(
+                f"profile.time_s and profile.power_w must be lists of equal length >= 1, got "
+                f"{t.size} and {p.size} values"
+            )
+        if t[0] != 0 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
+            raise ValueError(f"profile.time_s must start at 0 and increase, got {list(t)}")
+        if np.any(p < 0) or np.any(p > 3500) or not np.all(np.isfinite(p)):
+            raise ValueError(f"profile.power_w must be in [0, 3500] W, got {list(p)}")
+
+    def power_at(self, time_s) -> np.ndarray:
+        """Power [W] at ``time_s`` (linear between points, held after the last)."""
+        return np.interp(time_s, self.time_s, self.power_w)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A pursuit: rider, bike, air, track and event, plus a generic power profile."""
+
+    rider: Rider = field(default_factory=Rider)
+    bike: Bike = field(default_factory=Bike)
+    environment: Environment = field(default_factory=Environment)
+    velodrome: Velodrome = field(default_factory=Velodrome)
+    event: Event = field(default_factory=Event)
+    profile: GenericProfile = field(default_factory=GenericProfile)
+    name: str = "default"
+    """Short name of the problem."""
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Rider plus bicycle [kg]."""
+        return self.rider.mass_kg + self.bike.mass_kg
+
+    def parameters(self) -> dict[str, float]:
+        """Every number the model uses, by the names of :data:`pacing.model.PARAMETERS`."""
+        r, b, e, v = self.rider, self.bike, self.environment, self.velodrome
+        return {
+            "rider_mass_kg": r.mass_kg,
+            "bike_mass_kg": b.mass_kg,
+            "cda_m2": r.drag_area_m2,
+            "com_height_m": r.com_height_m,
+            "rolling_resistance": b.rolling_resistance,
+            "scrub_per_deg": b.scrub_per_deg,
+            "eta_stiffness": b.eta_stiffness,
+            "eta_bearings": b.eta_bearings,
+            "eta_drivetrain": b.eta_drivetrain,
+            "temperature_c": e.temperature_c,
+            "pressure_pa": e.air_pressure_pa,
+            "relative_humidity_pct": e.relative_humidity_pct,
+            "cp_w": r.cp_w,
+            "w_prime_j": r.w_prime_j,
+            "peak_power_w": r.peak_power_w,
+            "optimal_cadence_rpm": r.optimal_cadence_rpm,
+            "development_m": b.development_m,
+            "lap_length_m": v.lap_length_m,
+            "bend_radius_m": v.bend_radius_m,
+            "transition_length_m": v.transition_length_m,
+            "straight_banking_deg": v.straight_banking_deg,
+            "bend_banking_deg": v.bend_banking_deg,
+        }
+
+
+SECTIONS = {
+    "rider": Rider,
+    "bike": Bike,
+    "environment": Environment,
+    "velodrome": Velodrome,
+    "event": Event,
+    "profile": GenericProfile,
+}
+"""Problem-file tables and the dataclass each one builds."""
+
+
+def field_names(cls) -> list[str]:
+    """Names of a section dataclass's fields."""
+    return [f.name for f in fields(cls)]

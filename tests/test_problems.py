@@ -1,0 +1,205 @@
+"""Problem files: built-ins, strict keys, overrides, and one-line errors."""
+
+import dataclasses
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from pacing.io.problems import (
+    builtin_problems,
+    builtin_velodromes,
+    load_problem,
+    load_velodrome,
+)
+from pacing.problem import Bike, Environment, Event, Problem, Rider
+
+MINIMAL = """
+name = "mine"
+[rider]
+mass_kg = 70.0
+cda_m2 = 0.2
+cp_w = 400.0
+w_prime_j = 20000.0
+[bike]
+[environment]
+[velodrome]
+preset = "generic-250"
+[event]
+distance_m = 3000.0
+"""
+
+
+def write(tmp_path, text, name="p.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_default_problem_uses_table1():
+    p = load_problem()
+    assert p.name == "default"
+    assert p.rider.mass_kg == 80.0 and p.bike.mass_kg == 7.8
+    assert (p.bike.eta_stiffness, p.bike.eta_bearings, p.bike.eta_drivetrain) == (
+        0.985,
+        0.997,
+        0.97,
+    )
+    assert p.bike.rolling_resistance == 0.0023
+    assert (p.environment.altitude_m, p.environment.temperature_c) == (35.0, 18.0)
+    assert p.environment.relative_humidity_pct == 30.0
+    assert p.event.distance_m == 4000.0 and p.event.standing_start
+    assert p.velodrome.lap_length_m == 250.0
+    # The TOML and the dataclass defaults say the same (apart from the track's source note).
+    default = Problem()
+    assert (p.rider, p.bike, p.environment, p.event, p.profile) == (
+        default.rider,
+        default.bike,
+        default.environment,
+        default.event,
+        default.profile,
+    )
+    assert dataclasses.replace(p.velodrome, source="") == default.velodrome
+
+
+def test_builtins_listed():
+    assert "default" in builtin_problems()
+    assert {"generic-250", "saint-quentin", "manchester"} <= set(builtin_velodromes())
+    assert load_velodrome("saint-quentin").bend_radius_m == 22.5
+    assert "estimate" in load_velodrome("manchester").source or load_velodrome("manchester").source
+
+
+def test_builtin_found_after_install_from_elsewhere(tmp_path):
+    # Run from an unrelated directory: the built-in problems come from the package itself.
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from pacing.io.problems import load_problem; print(load_problem().velodrome.name)",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    assert out.stdout.strip() == "generic-250"
+
+
+def test_minimal_file(tmp_path):
+    p = load_problem(write(tmp_path, MINIMAL))
+    assert p.name == "mine" and p.event.distance_m == 3000.0
+    assert p.bike == Bike() and p.environment == Environment()
+
+
+def test_frontal_area_path(tmp_path):
+    text = MINIMAL.replace("cda_m2 = 0.2", "height_m = 1.80\ndrag_coefficient = 0.6")
+    p = load_problem(write(tmp_path, text))
+    assert p.rider.cda_m2 is None
+    # eq. 15 by hand for H = 1.80 m, m = 70 kg: 1.8^0.725 = 1.531345,
+    # 70^0.425 = e^(0.425*4.248495) = 6.083672, 0.0293*1.531345*6.083672 = 0.272967 + 0.0604
+    assert p.rider.drag_area_m2 == pytest.approx(0.6 * 0.333367, rel=1e-5)
+
+
+def test_sources_are_accepted(tmp_path):
+    text = MINIMAL.replace(
+        "cda_m2 = 0.2", 'cda_m2 = 0.2\ncda_m2_source = "wind tunnel"\nsource = "lab"'
+    )
+    assert load_problem(write(tmp_path, text)).rider.cda_m2 == 0.2
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (("cda_m2 = 0.2", "cda_m2 = 0.2\ncda = 0.2"), r"unknown key 'rider.cda'"),
+        (("cda_m2 = 0.2", "cda_m2 = 0.2\nfoo_source = 'x'"), r"unknown key 'rider.foo_source'"),
+        (("[bike]", "[bike]\nmass = 7"), r"unknown key 'bike.mass'"),
+        (("mass_kg = 70.0", "mass_kg = -70.0"), r"rider.mass_kg must be in \[30, 150\], got -70"),
+        (("[bike]", "[bike]\neta_drivetrain = 1.2"), r"bike.eta_drivetrain must be in"),
+        (("cp_w = 400.0\n", ""), r"missing required key 'rider.cp_w'"),
+        (("cda_m2 = 0.2\n", ""), r"missing 'rider.cda_m2'"),
+        (("[environment]\n", ""), r"missing table \[environment\]"),
+        (('preset = "generic-250"', 'preset = "nowhere"'), r"no built-in velodrome named"),
+        (
+            ('preset = "generic-250"', 'preset = "generic-250"\nbend_radius_m = 35.0'),
+            "negative straights",
+        ),
+        (("[event]", "[event]\nstandng_start = true"), r"unknown key 'event.standng_start'"),
+        (('name = "mine"', 'name = "mine"\nextra = 1'), r"unknown key 'extra'"),
+        (("[bike]", "[bike]\nsprocket_teeth = 14.5"), r"bike.sprocket_teeth must be a whole"),
+    ],
+)
+def test_bad_files_name_the_key(tmp_path, edit, message):
+    old, new = edit
+    assert old in MINIMAL
+    path = write(tmp_path, MINIMAL.replace(old, new, 1))
+    with pytest.raises(ValueError, match=message) as info:
+        load_problem(path)
+    assert str(path) in str(info.value) or "no built-in" in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_not_toml(tmp_path):
+    path = write(tmp_path, "this is = not [toml")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        load_problem(path)
+    with pytest.raises(ValueError, match="no such file"):
+        load_problem(tmp_path / "missing.toml")
+    with pytest.raises(ValueError, match="no built-in problem named 'nope'"):
+        load_problem("nope")
+
+
+def test_overrides():
+    p = load_problem(
+        overrides=[
+            "rider.cda_m2=0.18",
+            "environment.temperature_c=25",
+            'velodrome.preset="manchester"',
+            "bike.sprocket_teeth=15",
+        ]
+    )
+    assert p.rider.cda_m2 == 0.18 and p.environment.temperature_c == 25
+    assert p.velodrome.name == "manchester" and p.bike.sprocket_teeth == 15
+
+
+@pytest.mark.parametrize(
+    ("item", "message"),
+    [
+        ("rider.cda=0.2", r"unknown key 'rider.cda'"),
+        ("cda_m2=0.2", "expected SECTION.KEY=VALUE"),
+        ("rider.cda_m2", "expected SECTION.KEY=VALUE"),
+        ("ryder.cda_m2=0.2", "unknown section 'ryder'"),
+        ("rider.cda_m2=2", r"rider.cda_m2 must be in \[0.05, 1\], got 2"),
+        ("rider.cda_m2=fast", r"rider.cda_m2 must be in .* got 'fast'"),
+    ],
+)
+def test_bad_overrides(item, message):
+    with pytest.raises(ValueError, match=message):
+        load_problem(overrides=[item])
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs", "message"),
+    [
+        (Rider, {"peak_power_w": 400.0}, "must exceed rider.cp_w"),
+        (Rider, {"cda_m2": None}, "rider needs cda_m2"),
+        (Environment, {"relative_humidity_pct": 130.0}, "environment.relative_humidity_pct"),
+        (Environment, {"pressure_pa": 5.0}, "environment.pressure_pa"),
+        (Event, {"start_speed_mps": 5.0}, "must be 0 for a standing start"),
+        (Event, {"standing_start": False}, r"event.start_speed_mps must be in \[1, 30\]"),
+        (Event, {"distance_m": float("nan")}, "event.distance_m"),
+    ],
+)
+def test_dataclass_checks(cls, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        cls(**kwargs)
+
+
+def test_derived_quantities():
+    b = Bike()
+    # 2.096 m * 60/14 = 8.98286 m per crank revolution
+    assert b.development_m == pytest.approx(8.982857, rel=1e-6)
+    e = Environment(pressure_pa=101325.0, relative_humidity_pct=0.0, temperature_c=0.0)
+    assert e.air_density == pytest.approx(1.29224, abs=1e-5)
