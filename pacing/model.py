@@ -60,10 +60,15 @@ AUX_NAMES: tuple[str, ...] = (
     "slip_ratio",
     "cadence_rpm",
     "power_limit_w",
+    "force_limit_n",
     "wheel_ratio",
     "scrub",
 )
 """Names of the ``aux`` output of :attr:`Model.dynamics`, in order."""
+
+CAMBER_SMOOTHING_DEG = 0.05
+"""Smoothing of the camber's absolute value where lean crosses banking [deg] (see
+:func:`pacing.physics.camber_angle_deg`); it keeps the dynamics differentiable."""
 
 W_PRIME_SMOOTHING_W = 2.0
 """Width of the smooth switch between W' expenditure and recovery at CP [W]."""
@@ -159,7 +164,7 @@ def _build_dynamics() -> ca.Function:
     alpha = physics.tipping_angle(v, kappa, q["com_height_m"])
     kappa_m = physics.com_curvature(kappa, alpha, q["com_height_m"])
     ratio = physics.wheel_to_com_distance_ratio(kappa, alpha, q["com_height_m"])
-    camber = physics.camber_angle_deg(alpha, beta)
+    camber = physics.camber_angle_deg(alpha, beta, CAMBER_SMOOTHING_DEG)
     scrub = physics.scrub_coefficient(camber, q["scrub_per_deg"])
     normal = physics.normal_force(mass, v, kappa_m, alpha)
     rolling = physics.rolling_resistance_force(normal, q["rolling_resistance"], scrub)
@@ -168,9 +173,20 @@ def _build_dynamics() -> ca.Function:
     power = force * v
     w_dot = w_prime_rate(power, w, q["cp_w"], q["w_prime_j"])
     slip = physics.slip_ratio(v, kappa_m, beta)
-    cadence, power_limit, _ = pedal_limits(v, kappa, alpha, p)
+    cadence, power_limit, force_limit = pedal_limits(v, kappa, alpha, p)
     aux = ca.vertcat(
-        power, alpha, camber, drag, rolling, normal, slip, cadence, power_limit, ratio, scrub
+        power,
+        alpha,
+        camber,
+        drag,
+        rolling,
+        normal,
+        slip,
+        cadence,
+        power_limit,
+        force_limit,
+        ratio,
+        scrub,
     )
     return ca.Function(
         "dynamics",

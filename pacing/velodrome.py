@@ -61,6 +61,22 @@ def arc_length(bend_radius, transition_length):
     return math.pi * bend_radius - transition_length
 
 
+def breakpoints(lap_length, bend_radius, transition_length) -> list:
+    """Lap distances of the ten piece boundaries, 0 to the lap length (symbolic-capable).
+
+    The pieces are the home straight's second half, entry, bend, exit, back straight, entry,
+    bend, exit and the home straight's first half (the pursuit line at 0 splits it).
+    """
+    ls = straight_length(lap_length, bend_radius, transition_length)
+    la = arc_length(bend_radius, transition_length)
+    lt = transition_length
+    edges = [0.0 * lap_length, ls / 2]
+    for length in (lt, la, lt, ls, lt, la, lt):
+        edges.append(edges[-1] + length)
+    edges.append(lap_length)
+    return edges
+
+
 def _ramp(lap_distance, lap_length, bend_radius, transition_length):
     """Fraction of the bend's full curvature at ``lap_distance``, in [0, 1].
 
@@ -194,9 +210,9 @@ class Velodrome:
         Returns the ten points ``0, end of home straight, ..., start of home straight, L``: the
         home straight is split by the pursuit line at 0, so the lap is nine pieces.
         """
-        lengths = self.region_lengths_m
-        pieces = np.concatenate([[lengths[0] / 2], lengths[1:], [lengths[0] / 2]])
-        return np.concatenate([[0.0], np.cumsum(pieces)])
+        return np.array(
+            breakpoints(self.lap_length_m, self.bend_radius_m, self.transition_length_m)
+        )
 
     def region(self, lap_distance) -> np.ndarray:
         """Region index (a :class:`Region` value) at each distance [m]; wraps over laps."""

@@ -1,0 +1,181 @@
+"""Optimal pacing: constraints, mesh convergence, known results, warm starts and failures."""
+
+import dataclasses
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pacing import physics
+from pacing.optimize import Collocation, PacingOptimizer, optimize
+from pacing.problem import Event, Problem, Rider
+
+DEFAULT = Collocation()
+
+
+@pytest.fixture(scope="module")
+def default_optimizer():
+    return PacingOptimizer(Problem(), DEFAULT)
+
+
+@pytest.fixture(scope="module")
+def default_result(default_optimizer):
+    return default_optimizer.solve(warm_start=False)
+
+
+def test_solves_default_problem(default_result):
+    r = default_result
+    assert r.success, r.solver.status
+    # A plausible elite pursuit for CP 460 W, W' 25 kJ, CdA 0.19 m^2 (world record 3:59.15
+    # is ridden at about 600 W with a lower CdA): between 3:55 and 4:30.
+    assert 235 < r.finish_time_s < 270
+    laps = [s for s in r.splits if s.lap]
+    assert len(laps) == 16 and len(r.splits) == 32
+    assert laps[-1].distance_m == 4000.0
+    assert laps[-1].time_s == pytest.approx(r.finish_time_s, abs=1e-12)
+    assert np.all(np.diff([s.time_s for s in r.splits]) > 0)
+
+
+def test_every_constraint_holds(default_result):
+    s = default_result.series
+    # At rest on the pursuit line at the gun (equality constraints hold to ~1e-12).
+    assert s["time_s"][0] == 0.0
+    assert s["speed_com_mps"][0] == pytest.approx(0.0, abs=1e-9)
+    assert s["distance_m"][0] == pytest.approx(0.0, abs=1e-9)
+    assert np.all(np.diff(s["distance_m"]) > 0) and np.all(np.diff(s["time_s"]) > 0)
+    # W' balance never below zero (IPOPT's bound tolerance is 1e-8 kJ).
+    assert s["w_prime_balance_j"].min() > -1e-3
+    assert s["w_prime_balance_j"][0] == pytest.approx(Problem().rider.w_prime_j)
+    # Power between zero and the pedalling limit at the current cadence (1e-6 relative).
+    assert s["power_w"].min() > -1e-6
+    assert np.all(s["power_w"] <= s["power_limit_w"] * (1 + 1e-6) + 1e-6)
+    # The wheels run faster than the centre of mass in the bends (eq. 11), never slower.
+    assert np.all(s["speed_wheel_mps"] >= s["speed_com_mps"] - 1e-12)
+
+
+def test_start_is_all_out_and_regular(default_result):
+    s = default_result.series
+    early = (s["time_s"] > 0) & (s["time_s"] < 6)
+    # de Koning et al. 1999: the fastest 4 km starts all-out; here the legs' limit binds.
+    np.testing.assert_allclose(s["power_w"][early], s["power_limit_w"][early], rtol=1e-3)
+    assert default_result.start_phase_m == pytest.approx(min(10, 0.8 * 38.885 / 2), abs=1e-3)
+
+
+def test_mesh_refinement_changes_little(default_result):
+    fine = optimize(Problem(), Collocation(intervals=2 * DEFAULT.intervals))
+    assert fine.success
+    # The issue asks for < 0.02 s; measured convergence is ~1e-4 s, so 2 ms is a real check.
+    assert abs(fine.finish_time_s - default_result.finish_time_s) < 2e-3
+
+
+def test_legendre_agrees_with_radau(default_result):
+    other = optimize(Problem(), Collocation(scheme="legendre"))
+    assert other.success
+    assert abs(other.finish_time_s - default_result.finish_time_s) < 5e-3
+
+
+def test_straight_course_known_result():
+    # On a straight with a linear W' budget (power stays above CP, so Skiba 2015 has no
+    # recovery) the optimum is an all-out start, then constant speed (de Koning et al. 1999;
+    # de Jong et al. 2016), with constant power that satisfies
+    # eta P = (1/2 rho CdA v^2 + m g mu_R C_S) v.
+    problem = Problem()
+    beta = math.radians(problem.velodrome.straight_banking_deg)
+    s, p = ca.SX.sym("s"), ca.SX.sym("p", 22)
+    straight = ca.Function("straight", [s, p], [ca.vertcat(0 * s, beta + 0 * s)])
+    result = PacingOptimizer(problem, DEFAULT, track=straight).solve()
+    assert result.success
+    ser = result.series
+    cruise = (ser["distance_m"] > 400) & (ser["w_prime_balance_j"] > 500)
+    speed = ser["speed_com_mps"][cruise]
+    power = ser["power_w"][cruise]
+    assert speed.max() - speed.min() < 0.01 * speed.mean()
+    assert power.min() > problem.rider.cp_w
+    rho = problem.environment.air_density
+    scrub = physics.scrub_coefficient(math.degrees(beta))  # upright: camber = banking
+    m = problem.total_mass_kg
+    steady = (
+        0.5 * rho * problem.rider.cda_m2 * speed**3
+        + m * physics.GRAVITY * problem.bike.rolling_resistance * scrub * speed
+    ) / problem.bike.efficiency
+    # Not quite steady (speed changes by < 1 %): 1 % on power.
+    np.testing.assert_allclose(power, steady, rtol=1e-2)
+    early = (ser["time_s"] > 0) & (ser["time_s"] < 6)
+    np.testing.assert_allclose(ser["power_w"][early], ser["power_limit_w"][early], rtol=1e-3)
+
+
+def test_warm_start_after_a_change(default_optimizer, default_result):
+    changed = dataclasses.replace(
+        Problem(), rider=dataclasses.replace(Problem().rider, cda_m2=0.185)
+    )
+    warm = default_optimizer.solve(changed)
+    cold = PacingOptimizer(changed, DEFAULT).solve(warm_start=False)
+    assert warm.success and cold.success
+    assert warm.solver.iterations < cold.solver.iterations
+    assert warm.finish_time_s == pytest.approx(cold.finish_time_s, abs=1e-6)
+    assert warm.finish_time_s < default_result.finish_time_s  # less drag, faster
+
+
+def test_incompatible_problem_needs_a_new_optimizer(default_optimizer):
+    other = dataclasses.replace(Problem(), event=Event(distance_m=3000.0))
+    with pytest.raises(ValueError, match="build a new PacingOptimizer"):
+        default_optimizer.solve(other)
+
+
+def test_failure_returns_last_iterate_and_warns():
+    with pytest.warns(RuntimeWarning, match="optimisation failed"):
+        result = optimize(Problem(), Collocation(max_iterations=3))
+    assert not result.success
+    assert "Maximum_Iterations" in result.solver.status
+    assert np.isfinite(result.finish_time_s)
+
+
+def test_fatigue_limit_costs_time(default_result):
+    tired = dataclasses.replace(
+        Problem(), rider=dataclasses.replace(Rider(), power_limit_falls_with_w_prime=True)
+    )
+    result = optimize(tired)
+    assert result.success
+    s = result.series
+    frac = s["w_prime_balance_j"] / tired.rider.w_prime_j
+    limit = s["power_limit_w"] * frac + tired.rider.cp_w * (1 - frac)
+    assert np.all(s["power_w"][1:] <= limit[1:] + 1e-3)
+    assert result.finish_time_s >= default_result.finish_time_s - 1e-6
+
+
+def test_flying_start_is_faster(default_result):
+    flying = dataclasses.replace(Problem(), event=Event(standing_start=False, start_speed_mps=15.0))
+    result = optimize(flying)
+    assert result.success
+    assert result.series["speed_com_mps"][0] == pytest.approx(15.0)
+    assert result.finish_time_s < default_result.finish_time_s - 2
+
+
+def test_lap_schedule(default_result):
+    rows = default_result.lap_schedule()
+    assert len(rows) == 32
+    assert sum(r["half_lap_s"] for r in rows) == pytest.approx(default_result.finish_time_s)
+    laps = [r for r in rows if not math.isnan(r["lap_s"])]
+    assert sum(r["lap_s"] for r in laps) == pytest.approx(default_result.finish_time_s)
+    # The standing-start lap is the slowest.
+    assert laps[0]["lap_s"] == max(r["lap_s"] for r in laps)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"intervals": 4}, r"collocation.intervals must be in \[16, 20000\]"),
+        ({"degree": 0}, "collocation.degree"),
+        ({"scheme": "euler"}, "collocation.scheme must be 'radau' or 'legendre'"),
+        ({"smoothing": -1.0}, "collocation.smoothing"),
+    ],
+)
+def test_bad_collocation(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Collocation(**kwargs)
+
+
+def test_start_phase_must_lie_on_home_straight():
+    with pytest.raises(ValueError, match="on the home straight"):
+        PacingOptimizer(Problem(), Collocation(start_phase_m=30.0))
