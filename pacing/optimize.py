@@ -165,6 +165,9 @@ class OptimalPacing:
     solver: SolverStats
     warnings: tuple[str, ...] = ()
     start_phase_m: float = 0.0
+    dense: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """``time_s``, ``distance_m``, ``speed_com_mps`` and ``power_w`` sampled densely inside
+    every interval (see :meth:`power_against_time`)."""
     raw: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -195,8 +198,14 @@ class OptimalPacing:
         return rows
 
     def power_against_time(self) -> tuple[np.ndarray, np.ndarray]:
-        """Optimal power [W] against time [s], for replay in the forward simulator."""
-        return self.series["time_s"], self.series["power_w"]
+        """Optimal power [W] against time [s], densely sampled, for replay in a simulator.
+
+        Within each interval the states are the collocation polynomials and the pedal force
+        the polynomial through its collocation values, sampled at :data:`DENSE_POINTS` points
+        per interval: a faithful rendering of the solution, not a straight line between
+        collocation points.
+        """
+        return self.dense["time_s"], self.dense["power_w"]
 
     def to_dict(self) -> dict:
         """JSON-ready summary: finish time, lap splits, series and solver status."""
@@ -232,6 +241,20 @@ class OptimalPacing:
             },
             "warnings": list(self.warnings),
         }
+
+
+DENSE_POINTS = 8
+"""Points per interval of :attr:`OptimalPacing.dense`."""
+
+
+def _lagrange_basis(nodes: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Values of the Lagrange basis polynomials on ``nodes`` at points ``at``."""
+    basis = np.ones((nodes.size, at.size))
+    for j in range(nodes.size):
+        for r in range(nodes.size):
+            if r != j:
+                basis[j] *= (at - nodes[r]) / (nodes[j] - nodes[r])
+    return basis
 
 
 def _collocation_matrices(degree: int, scheme: str):
@@ -695,6 +718,49 @@ class PacingOptimizer:
         return self._result(problem, pvec, raw, solver_stats)
 
     # ----------------------------------------------------------------------------------------
+    def _dense(self, parts, knots) -> dict[str, np.ndarray]:
+        """Evaluate the collocation polynomials at :data:`DENSE_POINTS` points per interval."""
+        d, tau = self.method.degree, self._tau
+        fine = np.linspace(0.0, 1.0, DENSE_POINTS + 1)[:-1]
+        state_basis = _lagrange_basis(tau, fine)  # (d+1) x points
+        control_basis = _lagrange_basis(tau[1:], fine)  # d x points
+
+        def phase(x_knots, x_col, u, start, step):
+            n = x_knots.shape[1] - 1
+            out = []
+            for k in range(n):
+                pts = np.hstack([x_knots[:, k : k + 1], x_col[:, k * d : (k + 1) * d]])
+                states = pts @ state_basis
+                force = u[0, k * d : (k + 1) * d] @ control_basis
+                out.append((start[k] + step[k] * fine, states, force))
+            last = x_knots[:, -1:]
+            return out, last, u[0, -1]
+
+        pieces = []
+        if self.standing:
+            t1 = float(parts["T1"][0, 0])
+            frac = np.geomspace(1.0, 4.0, self.n1)
+            tk = np.concatenate([[0.0], np.cumsum(frac / frac.sum())]) * t1
+            chunks, _, _ = phase(parts["X1"], parts["XC1"], parts["U1"], tk[:-1], np.diff(tk))
+            for times, states, force in chunks:
+                pieces.append((times, states[0], states[1], force))
+        chunks, last, last_force = phase(
+            parts["X2"], parts["XC2"], parts["U2"], knots[:-1], np.diff(knots)
+        )
+        for dist, states, force in chunks:
+            pieces.append((states[0], dist, states[1], force))
+        pieces.append((last[0], np.array([knots[-1]]), last[1], np.array([last_force])))
+        time_s = np.concatenate([p[0] for p in pieces])
+        dist = np.concatenate([p[1] for p in pieces])
+        speed = np.concatenate([p[2] for p in pieces])
+        force = np.concatenate([p[3] for p in pieces])
+        return {
+            "time_s": time_s,
+            "distance_m": dist,
+            "speed_com_mps": speed,
+            "power_w": np.maximum(force * speed, 0.0),
+        }
+
     def _result(self, problem, pvec, raw, stats) -> OptimalPacing:
         parts = self._unpack(raw["x"])
         d, tau = self.method.degree, self._tau
@@ -777,8 +843,10 @@ class PacingOptimizer:
             )
             notes.append(msg)
             warnings.warn(msg, RuntimeWarning, stacklevel=3)
+        dense = self._dense(parts, knots)
         return OptimalPacing(
             problem=problem,
+            dense=dense,
             finish_time_s=float(parts["X2"][0, -1]),
             splits=splits,
             series=series,

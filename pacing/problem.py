@@ -213,7 +213,7 @@ class GenericProfile:
 
     time_s: tuple[float, ...] = (0.0, 4.0, 8.0, 14.0, 20.0, 30.0)
     """Times of the profile's points [s], strictly increasing from 0."""
-    power_w: tuple[float, ...] = (1300.0, 1250.0, 1000.0, 750.0, 600.0, 545.0)
+    power_w: tuple[float, ...] = (1300.0, 1250.0, 1000.0, 750.0, 600.0, 538.0)
     """Power at each point [W]."""
 
     def __post_init__(self):

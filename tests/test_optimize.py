@@ -179,3 +179,44 @@ def test_bad_collocation(kwargs, message):
 def test_start_phase_must_lie_on_home_straight():
     with pytest.raises(ValueError, match="on the home straight"):
         PacingOptimizer(Problem(), Collocation(start_phase_m=30.0))
+
+
+def test_replayed_optimum_finishes_at_the_optimisers_time(default_result):
+    # Consistency: the optimal power against time, ridden by the independent time-domain
+    # simulator (RK4, 0.005 s), finishes where the optimiser said and keeps W' >= -1 J.
+    from pacing.io.power import PowerProfile
+    from pacing.simulate import simulate
+
+    t, p = default_result.power_against_time()
+    # Hold the last power a little past the optimiser's finish in case the replay is slower.
+    profile = PowerProfile.from_points(np.append(t, t[-1] + 5), np.append(p, p[-1]), "optimum")
+    replay = simulate(Problem(), profile, dt=0.005)
+    assert replay.finished
+    assert abs(replay.finish_time_s - default_result.finish_time_s) < 0.05
+    assert replay.w_prime_minimum.balance_j >= -1.0
+    for ours, theirs in zip(default_result.splits, replay.splits, strict=True):
+        assert theirs.distance_m == pytest.approx(ours.distance_m)
+        assert abs(theirs.time_s - ours.time_s) < 0.05
+
+
+def test_even_pacing_after_the_start_is_slower(default_result):
+    # The optimum beats a plausible alternative: the optimal start, then the constant power
+    # that empties W' exactly at the line (found by bisection on the replay).
+    from pacing.io.power import PowerProfile
+    from pacing.simulate import simulate
+
+    t, p = default_result.power_against_time()
+    early = t < 20.0
+
+    def ride(power):
+        times = np.concatenate([t[early], [20.5, 400.0]])
+        powers = np.concatenate([p[early], [power, power]])
+        return simulate(Problem(), PowerProfile.from_points(times, powers), dt=0.01)
+
+    low, high = 480.0, 600.0
+    for _ in range(20):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if ride(mid).w_prime_minimum.balance_j > 0 else (low, mid)
+    even = ride(low)
+    assert even.finished
+    assert even.finish_time_s > default_result.finish_time_s + 0.1

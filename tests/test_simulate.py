@@ -1,0 +1,414 @@
+"""Forward simulation: transcription against known answers, the paper's procedure by hand,
+convergence, energy conservation, power files and the command line."""
+
+import dataclasses
+import json
+import math
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pacing import cli, physics
+from pacing.energy import TauModel
+from pacing.io.power import PowerProfile, read_csv, read_fit
+from pacing.model import PARAMETER_NAMES, parameter_vector
+from pacing.problem import Bike, Event, GenericProfile, Problem
+from pacing.simulate import (
+    RECORD_NAMES,
+    RK4_DT_S,
+    SERIES_NAMES,
+    Integrator,
+    rollout_function,
+    simulate,
+    step_function,
+)
+
+FIT_DIR = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "fit"
+G = physics.GRAVITY
+
+
+@pytest.fixture(scope="module")
+def default_ride():
+    return simulate(Problem())
+
+
+def _fixed_track(kappa, beta):
+    """A track function with constant curvature and banking (a straight or an endless bend)."""
+    s = ca.SX.sym("s")
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    return ca.Function("fixed", [s, p], [ca.vertcat(ca.SX(kappa) + 0 * s, ca.SX(beta))])
+
+
+def _ride_fixed_track(problem, kappa, beta, power_w, dt=0.1, steps=10000):
+    """RK4 from rest with constant power on a fixed track; state and record of the last step."""
+    roll = step_function(dt, _fixed_track(kappa, beta)).mapaccum("roll", steps)
+    pv = parameter_vector(problem.parameters())
+    xs, rec = roll([0.0, 0.0], np.full((3, steps), power_w), pv)
+    return xs.full(), rec.full()
+
+
+# ------------------------------------------------------------------------------------------
+# (a) the transcription against the analytic terminal speed on a straight
+
+
+def test_constant_power_on_a_straight_reaches_the_analytic_speed():
+    problem = Problem()
+    beta_deg = 13.0
+    power = 500.0
+    xs, _ = _ride_fixed_track(problem, 0.0, math.radians(beta_deg), power)
+    # Upright on a straight (alpha = 90 deg) the camber is the banking, so by eq. 16
+    # C_S = 1 + 0.0072 * 13 = 1.0936, and F_N = m g. Terminal speed solves
+    # eta P = (1/2 rho CdA v^2 + m g mu_R C_S) v, a cubic in v.
+    rho = problem.environment.air_density
+    m = problem.total_mass_kg
+    eta = 0.985 * 0.997 * 0.97
+    c_s = 1 + 0.0072 * beta_deg
+    roots = np.roots([0.5 * rho * 0.19, 0.0, m * G * 0.0023 * c_s, -eta * power])
+    v_star = float(next(r.real for r in roots if abs(r.imag) < 1e-12 and r.real > 0))
+    # 1000 s is 60 time constants (about 16 s): the approach is complete. RK4 keeps an
+    # equilibrium of the ODE exactly, so 1e-6 covers only the model's 0.05 deg camber
+    # smoothing (it moves v by about 2e-8).
+    assert xs[1, -1] == pytest.approx(v_star, rel=1e-6)
+    assert xs[1, -1] == pytest.approx(xs[1, -2], rel=1e-12)  # steady
+
+
+# ------------------------------------------------------------------------------------------
+# (b) wheel speed over CoM speed in a bend
+
+
+def test_wheel_to_com_speed_ratio_in_a_steady_bend():
+    problem = Problem()
+    r_wh, beta, dt = 22.0, math.radians(43.0), 0.1
+    xs, rec = _ride_fixed_track(problem, 1 / r_wh, beta, 500.0, dt=dt)
+    v = xs[1, -1]
+    # Eq. 9-10 solved independently by fixed-point iteration on the radii:
+    # alpha = atan(g r_m / v^2), r_m = r_wh - L_m cos(alpha); contraction factor g L_m / v^2.
+    com = problem.rider.com_height_m
+    alpha = math.pi / 2
+    for _ in range(200):
+        r_m = r_wh - com * math.cos(alpha)
+        alpha = math.atan(G * r_m / v**2)
+    ratio = r_wh / (r_wh - com * math.cos(alpha))  # eq. 11
+    v_wheel = rec[RECORD_NAMES.index("v_wheel_mps"), -1]
+    assert v_wheel / v == pytest.approx(ratio, rel=1e-9)  # 1e-9: round-off and Newton
+    # and the wheels cover eq. 11's distance: at steady speed ds = v_wheel dt exactly.
+    assert (xs[0, -1] - xs[0, -2]) / (v * dt) == pytest.approx(ratio, rel=1e-9)
+    assert ratio > 1.02  # the wheels run visibly faster than the CoM in a 22 m bend
+
+
+# ------------------------------------------------------------------------------------------
+# (c) convergence in dt
+
+
+def test_halving_dt_changes_the_4km_time_by_under_a_millisecond(default_ride):
+    fine = simulate(Problem(), dt=0.005)
+    assert fine.finished and default_ride.finished
+    assert abs(fine.finish_time_s - default_ride.finish_time_s) < 1e-3
+
+
+# ------------------------------------------------------------------------------------------
+# (d) the paper's procedure against three steps by hand
+
+
+def test_paper_mode_matches_three_steps_by_hand():
+    problem = Problem(profile=GenericProfile((0.0,), (500.0,)), event=Event(distance_m=200.0))
+    with pytest.warns(RuntimeWarning, match="never below CP"):
+        result = simulate(problem, paper=True)
+    assert result.mode is Integrator.PAPER and result.dt_s == 0.05
+    # By hand, Calculations 1-4 on the home straight (kappa = 0, so alpha = 90 deg, r_wh/r_m
+    # = 1, F_N = m g, camber = banking 13 deg, C_S = 1.0936), constant P = 500 W, dt = 0.05,
+    # v0 = 0.05 m/s:
+    #   eta = 0.985 * 0.997 * 0.97 = 0.95258365
+    #   F_R = 87.8 * 9.80665 * 0.0023 * 1.0936 = 2.16572 N
+    #   v1 = v0 + dt (eta P / v0 - 1/2 rho CdA v0^2 - F_R) / m = 0.05 + 5.42350 = 5.47350
+    #   x1 = (v0 + v1)/2 dt = 0.138088 m
+    #   v2 = 5.51990, x2 = 0.412923 m; v3 = 5.56584, x3 = 0.690066 m
+    rho = problem.environment.air_density
+    eta, m, dt, power = 0.985 * 0.997 * 0.97, 87.8, 0.05, 500.0
+    f_r = m * G * 0.0023 * (1 + 0.0072 * 13.0)
+    v, x = [0.05], [0.0]
+    for _ in range(3):
+        a = (eta * power / v[-1] - 0.5 * rho * 0.19 * v[-1] ** 2 - f_r) / m
+        v.append(v[-1] + dt * a)
+        x.append(x[-1] + 0.5 * (v[-2] + v[-1]) * dt)
+    series = result.series
+    np.testing.assert_allclose(series["time_s"][:4], [0.0, 0.05, 0.1, 0.15], rtol=0, atol=1e-12)
+    # 1e-9 relative: round-off of a handful of operations (the camber is 13 deg to 1e-15).
+    np.testing.assert_allclose(series["speed_com_mps"][:4], v, rtol=1e-9)
+    np.testing.assert_allclose(series["distance_m"][:4], x, rtol=1e-9)
+    assert v[1] == pytest.approx(5.47350, abs=1e-5)  # the hand-rounded numbers above
+    assert x[3] == pytest.approx(0.690066, abs=1e-6)
+    # wheel speed of a step = its wheel distance / dt; straight, so equal to the mean speed
+    np.testing.assert_allclose(series["speed_wheel_mps"][:3], np.diff(x) / dt, rtol=1e-9)
+
+
+def test_paper_finish_is_linear_within_the_step():
+    problem = Problem(profile=GenericProfile((0.0,), (400.0,)), event=Event(distance_m=200.0))
+    result = simulate(problem, paper=True)
+    t, s = result.series["time_s"], result.series["distance_m"]
+    # the last sample is the finish: linear between the last step's ends, so the wheel speed
+    # of that step carries it from s[-2] to 200 m
+    assert s[-1] == 200.0
+    assert result.finish_time_s == pytest.approx(
+        t[-2] + (200.0 - s[-2]) / result.series["speed_wheel_mps"][-2], rel=1e-12
+    )
+    assert result.clipped_time_s == 0.0  # no pedalling limit in the paper's procedure
+
+
+# ------------------------------------------------------------------------------------------
+# (e) the generic default profile
+
+
+def test_generic_profile_finishes_4km_plausibly(default_ride):
+    r = default_ride
+    assert r.finished and r.mode is Integrator.RK4 and r.dt_s == RK4_DT_S
+    # default rider: CP 460 W, CdA 0.19 m^2; elite pursuit times are 3:55-4:30
+    assert 235.0 < r.finish_time_s < 270.0
+    assert len(r.splits) == 32 and len(r.lap_splits) == 16 and len(r.laps) == 16
+    np.testing.assert_allclose([s.distance_m for s in r.splits], 125.0 * np.arange(1, 33))
+    assert [s.lap for s in r.splits] == [False, True] * 16
+    times = np.array([s.time_s for s in r.splits])
+    assert np.all(np.diff(times) > 0)
+    assert times[-1] == r.finish_time_s
+    assert [k.distance_m for k in r.kilometres] == [1000.0, 2000.0, 3000.0, 4000.0]
+    assert sum(lap.lap_time_s for lap in r.laps) == pytest.approx(r.finish_time_s, rel=1e-12)
+    # the standing start is torque-limited: some of the 1300 W asked for is not delivered
+    assert r.clipped_time_s > 0 and r.clipped_energy_j > 0
+    assert np.all(r.series["power_w"] <= r.series["power_requested_w"] + 1e-9)
+    # series: every name, one length, ending at the finish
+    assert set(r.series) == set(SERIES_NAMES)
+    assert len({v.size for v in r.series.values()}) == 1
+    assert r.series["distance_m"][-1] == 4000.0 and r.series["time_s"][-1] == r.finish_time_s
+    assert np.all(np.diff(r.series["distance_m"]) >= 0)
+    # W' minimum is reported where it is
+    i = int(np.argmin(r.series["w_prime_balance_j"]))
+    assert r.w_prime_minimum.balance_j == r.series["w_prime_balance_j"][i]
+    assert r.w_prime_minimum.distance_m == r.series["distance_m"][i]
+    assert r.slip == () and r.warnings == ()
+
+
+def test_lean_is_zero_on_the_straight_and_positive_in_the_bends(default_ride):
+    series = default_ride.series
+    straight = series["region"] == 0
+    bend = series["region"] == 2
+    assert np.all(series["lean_deg"][straight] == 0.0)
+    assert np.all(series["lean_deg"][bend & (series["time_s"] > 30)] > 30.0)
+    # wheels faster than the CoM in bends (eq. 11), equal on straights
+    ratio = series["speed_wheel_mps"] / np.maximum(series["speed_com_mps"], 1e-9)
+    assert np.all(ratio[bend & (series["time_s"] > 30)] > 1.02)
+    np.testing.assert_allclose(ratio[straight & (series["time_s"] > 1)], 1.0, rtol=1e-14)
+
+
+def test_jit_and_vm_agree(default_ride):
+    _, backend = rollout_function(0.01, 2000, True)
+    if backend != "casadi-jit":
+        pytest.skip("no compiler: the JIT fell back to the VM")
+    vm = simulate(Problem(), jit=False)
+    assert vm.backend == "casadi-vm" and default_ride.backend == "casadi-jit"
+    assert vm.finish_time_s == pytest.approx(default_ride.finish_time_s, abs=1e-9)
+
+
+# ------------------------------------------------------------------------------------------
+# (f) a profile that ends before the finish
+
+
+def test_profile_ending_early_warns_and_reports_distance():
+    power = PowerProfile.from_points([0.0, 10.0, 60.0], [1000.0, 600.0, 600.0], "test")
+    with pytest.warns(
+        RuntimeWarning, match=r"power profile ends at 60\.0 s after [\d,]+ m of 4,000 m"
+    ):
+        result = simulate(Problem(), power)
+    assert not result.finished and result.finish_time_s is None
+    assert result.time_reached_s == pytest.approx(60.0, abs=1e-12)
+    assert 700.0 < result.distance_reached_m < 1100.0
+    assert result.distance_reached_m == result.series["distance_m"][-1]
+    assert len(result.laps) == math.floor(result.distance_reached_m / 250.0)
+    assert any("power profile ends" in w for w in result.warnings)
+
+
+def test_profile_ending_early_continues_with_generic():
+    power = PowerProfile.from_points([0.0, 10.0, 60.0], [1000.0, 600.0, 600.0], "test")
+    result = simulate(Problem(), power, continue_with_generic=True)
+    assert result.finished and 235.0 < result.finish_time_s < 270.0
+    t, requested = result.series["time_s"], result.series["power_requested_w"]
+    # after the file ends, the generic profile at the same race time: its held steady power
+    np.testing.assert_allclose(requested[t > 60.0], Problem().profile.power_w[-1])
+    np.testing.assert_allclose(requested[(t > 10.0) & (t <= 60.0)], 600.0)
+    assert any("generic profile continues" in note for note in result.notes)
+
+
+# ------------------------------------------------------------------------------------------
+# (g) FIT files
+
+
+def test_fit_trainer_ride_replays():
+    path = FIT_DIR / "indoor-trainer-power.fit"
+    with pytest.warns(RuntimeWarning, match="gap"):
+        power = read_fit(path)
+    result = simulate(Problem(), power)
+    # a 38-minute ride at ~200 W: it covers 4 km, well below CP throughout
+    assert result.finished and result.power_source == str(path)
+    assert 360.0 < result.finish_time_s < 480.0
+    assert len(result.laps) == 16
+    t = result.series["time_s"]
+    np.testing.assert_allclose(result.series["power_requested_w"], power.power_at(t))
+    assert result.w_prime_minimum.balance_j == pytest.approx(25000.0, abs=1e-9)
+    assert any("gap of 37 s" in note for note in result.notes)
+
+
+def test_fit_short_road_ride_ends_early():
+    with pytest.warns(RuntimeWarning, match="gap"):
+        power = read_fit(FIT_DIR / "road-ride-short-power.fit")
+    with pytest.warns(RuntimeWarning, match=r"power profile ends at 126\.0 s"):
+        result = simulate(Problem(), power)
+    assert not result.finished and 0 < result.distance_reached_m < 4000.0
+
+
+@pytest.mark.parametrize("name", ["corrupt-header.fit", "corrupt-unexpected-eof.fit"])
+def test_corrupt_fit_files(name):
+    # The records read before the corruption carry no power, so nothing can be kept: the
+    # reader says so in one line (see pacing.io.power.read_fit).
+    with pytest.raises(ValueError, match="no power in its 14 record messages"):
+        read_fit(FIT_DIR / name)
+
+
+# ------------------------------------------------------------------------------------------
+# (h) energy conservation
+
+
+def test_energy_balance_over_the_ride(default_ride):
+    # Eq. 1 times v: d(1/2 m v^2)/dt = F_T v - F_D v - F_R v, pointwise in the model. Over
+    # the ride (from rest), the transmitted work equals the kinetic energy at the finish
+    # plus the drag and rolling work. The residual is the trapezoid rule's error on the
+    # series, dt^2/12 times the change of d(m v a)/dt (about 280 W/s at the start), 2e-3 J,
+    # plus RK4's error; 0.01 J (1e-7 of the 135 kJ) leaves room for both.
+    problem = Problem()
+    s = default_ride.series
+    t, v = s["time_s"], s["speed_com_mps"]
+
+    def work(y):
+        return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+    transmitted = work(problem.bike.efficiency * s["power_w"])
+    kinetic = 0.5 * problem.total_mass_kg * v[-1] ** 2
+    drag = work(s["drag_force_n"] * v)
+    rolling = work(s["rolling_force_n"] * v)
+    assert transmitted > 1e5 and kinetic > 1e4
+    assert transmitted - kinetic - drag - rolling == pytest.approx(0.0, abs=1e-2)
+
+
+# ------------------------------------------------------------------------------------------
+# warnings and options
+
+
+def test_slip_warning_when_friction_is_low():
+    problem = dataclasses.replace(
+        Problem(), bike=Bike(lateral_friction=0.1), event=Event(distance_m=300.0)
+    )
+    with pytest.warns(RuntimeWarning, match=r"tyre slips at s = \d+ m: side/normal force"):
+        result = simulate(problem)
+    # upright on the 13 deg straights the ratio is -tan(13 deg) = -0.23: beyond 0.1
+    assert result.slip and result.slip[0].start_m == 0.0
+    assert any(abs(x.peak_ratio) > 0.1 for x in result.slip)
+
+
+def test_flying_start_and_bartram_tau():
+    problem = dataclasses.replace(
+        Problem(), event=Event(distance_m=1000.0, standing_start=False, start_speed_mps=15.0)
+    )
+    with pytest.warns(RuntimeWarning, match="never below CP"):
+        result = simulate(problem, tau_model=TauModel.BARTRAM_2018)
+    assert result.series["speed_com_mps"][0] == 15.0
+    assert result.finished and result.finish_time_s < 70.0
+    assert "Bartram" in result.w_prime_minimum_integral.model
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="dt must be in"):
+        simulate(Problem(), dt=0.0)
+    with pytest.raises(ValueError, match="PowerProfile"):
+        simulate(Problem(), [0, 1])
+    with pytest.raises(ValueError, match="TauModel"):
+        simulate(Problem(), tau_model="skiba")
+
+
+# ------------------------------------------------------------------------------------------
+# output
+
+
+def test_to_dict_and_csv_round_trip(default_ride, tmp_path):
+    document = default_ride.to_dict()
+    assert document["finish_time_s"] == default_ride.finish_time_s
+    assert [s["distance_m"] for s in document["splits"]] == [250.0 * k for k in range(1, 17)]
+    lengths = {len(v) for v in document["series"].values()}
+    assert len(lengths) == 1 and lengths.pop() < default_ride.series["time_s"].size
+    assert document["series"]["distance_m"][-1] == 4000.0  # the finish sample is kept
+    json.dumps(document, allow_nan=False)
+    path = default_ride.write_csv(tmp_path / "ride.csv")
+    back = read_csv(path)  # the series CSV reads back as a power file
+    np.testing.assert_allclose(back.power_w, document["series"]["power_w"], rtol=1e-9)
+
+
+# ------------------------------------------------------------------------------------------
+# (i) the command line
+
+
+def test_cli_simulate_writes_json(tmp_path, capsys):
+    out = tmp_path / "out.json"
+    plot, table = tmp_path / "ride.png", tmp_path / "ride.csv"
+    status = cli.main(["simulate", "--json", str(out), "--plot", str(plot), "--csv", str(table)])
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    assert plot.stat().st_size > 10000 and table.read_text().startswith("# pacing simulation")
+    assert "finish 4:" in captured.out and "W' lowest" in captured.out
+    data = json.loads(out.read_text())
+    for key in ("finish_time_s", "splits", "series"):
+        assert key in data
+    assert len(data["splits"]) == 16
+    assert {"distance_m", "time_s"} <= set(data["splits"][0])
+    series = data["series"]
+    required = ("time_s", "distance_m", "power_w", "speed_com_mps", "speed_wheel_mps")
+    for key in (*required, "lean_deg", "w_prime_balance_j"):
+        assert key in series
+    assert len({len(series[key]) for key in series}) == 1
+
+
+def test_cli_bad_power_file_is_one_line(capsys):
+    status = cli.main(["simulate", "--power", str(FIT_DIR / "corrupt-header.fit")])
+    captured = capsys.readouterr()
+    assert status == 2
+    assert captured.err.startswith("pacing: error: ") and captured.err.count("\n") == 1
+
+
+def test_cli_profile_ending_early_exits_1(tmp_path, capsys):
+    # cli.main routes warnings to stderr ("pacing: warning: ..."), so they are asserted there;
+    # "always" stops the suite's warnings-as-errors filter from raising them first.
+    path = tmp_path / "short.csv"
+    path.write_text("time_s,power_w\n0,900\n20,600\n40,600\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", RuntimeWarning)
+        status = cli.main(["simulate", "--power", str(path)])
+    captured = capsys.readouterr()
+    assert status == 1
+    assert "not finished: 517" in captured.out
+    assert "pacing: warning: power profile ends at 40.0 s after 518 m of 4,000 m" in captured.err
+    assert "pacing: error: the ride ends after 517" in captured.err
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", RuntimeWarning)
+        status = cli.main(["simulate", "--power", str(path), "--continue-generic", "--paper"])
+    captured = capsys.readouterr()
+    assert status == 0
+    assert "paper procedure" in captured.out and "finish 4:" in captured.out
+    # the paper's procedure applies all the power from t = 0, so it is never below CP
+    assert "pacing: warning: w_prime_balance_integral: power is never below CP" in captured.err
+
+
+def test_generic_profile_as_power_argument():
+    profile = GenericProfile((0.0, 10.0), (900.0, 500.0))
+    a = simulate(Problem(), profile)
+    b = simulate(dataclasses.replace(Problem(), profile=profile))
+    assert a.finished and a.finish_time_s == b.finish_time_s
+    assert a.power_source == "generic profile"
