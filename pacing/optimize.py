@@ -25,12 +25,17 @@ import math
 import time
 import warnings
 from dataclasses import dataclass, field
-from typing import Literal
 
 import casadi as ca
 import numpy as np
 
-from pacing import velodrome as track_geometry
+from pacing.collocation import (
+    Collocation,
+    build_mesh,
+    collocation_matrices,
+    knot_positions,
+    lagrange_basis,
+)
 from pacing.energy import pedal_torque_limit
 from pacing.model import (
     AUX_NAMES,
@@ -57,70 +62,11 @@ WARM_START_OPTIONS = {
 }
 """IPOPT options for a re-solve from the previous primal-dual solution."""
 
+DENSE_POINTS = 8
+"""Points per interval of :attr:`OptimalPacing.dense`."""
+
 W_SCALE = 1000.0
 """W' balance is carried in kJ inside the NLP, so all states are of order 1-100."""
-
-
-@dataclass(frozen=True)
-class Collocation:
-    """How the problem is discretised and solved.
-
-    Parameters
-    ----------
-    intervals : int
-        Collocation intervals over the race phase (distance). Each velodrome piece gets a
-        share in proportion to its length, finer over the first lap.
-    degree : int
-        Collocation points per interval (1-9).
-    scheme : {"radau", "legendre"}
-        Collocation points: Radau IIA (stiffly accurate, includes the interval end) or
-        Gauss-Legendre.
-    start_intervals : int
-        Intervals of the start phase (time), graded finer towards the gun.
-    start_phase_m : float or None
-        Length of the start phase [m]; default ``min(10, 0.8 * half the straight)`` so that
-        the start phase lies on the home straight.
-    first_lap_refinement : float
-        How much finer the mesh is over the first lap than later.
-    smoothing : float
-        Weight ``eps`` of the penalty ``eps * integral (dF/ds)^2 ds`` on the pedal force over
-        the race phase [s m/N^2], from differences between successive collocation points so
-        that it does not depend on the mesh. It removes the chattering a singular arc invites
-        and makes IPOPT converge in a few dozen iterations; the default costs about 1 ms of
-        finish time (measured: 250.6832 s against 250.6821 s at a tenth of it).
-    tolerance : float
-        IPOPT's convergence tolerance.
-    max_iterations : int
-        IPOPT's iteration limit.
-    """
-
-    intervals: int = 160
-    degree: int = 3
-    scheme: Literal["radau", "legendre"] = "radau"
-    start_intervals: int = 12
-    start_phase_m: float | None = None
-    first_lap_refinement: float = 2.0
-    smoothing: float = 1e-5
-    tolerance: float = 1e-8
-    max_iterations: int = 1000
-
-    def __post_init__(self):
-        if not isinstance(self.intervals, int) or not 16 <= self.intervals <= 20000:
-            raise ValueError(
-                f"collocation.intervals must be in [16, 20000], got {self.intervals!r}"
-            )
-        if not isinstance(self.degree, int) or not 1 <= self.degree <= 9:
-            raise ValueError(f"collocation.degree must be in [1, 9], got {self.degree!r}")
-        if self.scheme not in ("radau", "legendre"):
-            raise ValueError(
-                f"collocation.scheme must be 'radau' or 'legendre', got {self.scheme!r}"
-            )
-        if not isinstance(self.start_intervals, int) or not 2 <= self.start_intervals <= 200:
-            raise ValueError(
-                f"collocation.start_intervals must be in [2, 200], got {self.start_intervals!r}"
-            )
-        if self.smoothing < 0:
-            raise ValueError(f"collocation.smoothing must be >= 0, got {self.smoothing!r}")
 
 
 @dataclass(frozen=True)
@@ -243,111 +189,6 @@ class OptimalPacing:
         }
 
 
-DENSE_POINTS = 8
-"""Points per interval of :attr:`OptimalPacing.dense`."""
-
-
-def _lagrange_basis(nodes: np.ndarray, at: np.ndarray) -> np.ndarray:
-    """Values of the Lagrange basis polynomials on ``nodes`` at points ``at``."""
-    basis = np.ones((nodes.size, at.size))
-    for j in range(nodes.size):
-        for r in range(nodes.size):
-            if r != j:
-                basis[j] *= (at - nodes[r]) / (nodes[j] - nodes[r])
-    return basis
-
-
-def _collocation_matrices(degree: int, scheme: str):
-    """Lagrange-basis derivative matrix C, continuity weights D and the points tau."""
-    tau = np.append(0.0, ca.collocation_points(degree, scheme))
-    n = degree + 1
-    c = np.zeros((n, n))
-    d = np.zeros(n)
-    for j in range(n):
-        basis = np.poly1d([1.0])
-        for r in range(n):
-            if r != j:
-                basis *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
-        d[j] = basis(1.0)
-        derivative = np.polyder(basis)
-        for r in range(n):
-            c[j, r] = derivative(tau[r])
-    return tau, c, d
-
-
-@dataclass(frozen=True)
-class _Mesh:
-    """Race-phase knots as recipes that can be evaluated for any track geometry.
-
-    Knot ``k`` lies at ``P(lap_a, a) + frac (P(lap_b, b) - P(lap_a, a))`` where
-    ``P(lap, e) = lap * L + e-th edge`` (edges: the lap's piece boundaries with the half-lap
-    mark inserted at index 5), or the start-phase end (``e = -1``) or the finish (``e = -2``).
-    Written this way, knot positions are CasADi expressions of the bend radius and
-    transition length, so the optimum can be differentiated with respect to the geometry.
-    """
-
-    recipes: tuple[tuple[int, int, int, int, float], ...]
-    start_m: float
-    finish_m: float
-    lap_marks: tuple[int, ...]
-    """Knot indices of every half-lap mark."""
-    lap_flags: tuple[bool, ...]
-    """For each of ``lap_marks``: True at a whole lap."""
-
-
-def _edges_with_half_lap(lap_length, bend_radius, transition_length) -> list:
-    edges = track_geometry.breakpoints(lap_length, bend_radius, transition_length)
-    return [*edges[:5], lap_length / 2, *edges[5:]]
-
-
-def _build_mesh(problem: Problem, method: Collocation, start_m: float) -> _Mesh:
-    """Knots on every region boundary and half-lap mark; pieces shared out by length."""
-    v = problem.velodrome
-    lap = v.lap_length_m
-    edges = _edges_with_half_lap(lap, v.bend_radius_m, v.transition_length_m)
-    finish = problem.event.distance_m
-    points = [(start_m, 0, -1)]
-    for i in range(math.ceil(finish / lap) + 1):
-        for j, e in enumerate(edges[:-1]):
-            if start_m + 1e-6 < i * lap + e < finish - 1e-6:
-                points.append((i * lap + e, i, j))
-    points.append((finish, 0, -2))
-    starts = np.array([pt[0] for pt in points[:-1]])
-    share = np.diff([pt[0] for pt in points]) * np.where(
-        starts < lap, method.first_lap_refinement, 1.0
-    )
-    counts = np.maximum(1, np.round(share / share.sum() * method.intervals)).astype(int)
-    recipes = []
-    for (_, la, ea), (_, lb, eb), n in zip(points[:-1], points[1:], counts, strict=True):
-        recipes += [(la, ea, lb, eb, k / n) for k in range(n)]
-    recipes.append((0, -2, 0, -2, 0.0))
-    marks = [(i, r[1] == 0) for i, r in enumerate(recipes) if r[4] == 0.0 and r[1] in (0, 5)]
-    half_laps = finish / (lap / 2)
-    if abs(half_laps - round(half_laps)) < 1e-9:
-        marks.append((len(recipes) - 1, round(half_laps) % 2 == 0))
-    return _Mesh(
-        tuple(recipes), start_m, finish, tuple(i for i, _ in marks), tuple(f for _, f in marks)
-    )
-
-
-def _knot_positions(mesh: _Mesh, lap_length, bend_radius, transition_length) -> list:
-    """Knot positions [m], numbers or CasADi expressions of the geometry."""
-    edges = _edges_with_half_lap(lap_length, bend_radius, transition_length)
-
-    def point(lap, index):
-        if index == -1:
-            return mesh.start_m + 0 * lap_length
-        if index == -2:
-            return mesh.finish_m + 0 * lap_length
-        return lap * lap_length + edges[index]
-
-    out = []
-    for la, ea, lb, eb, frac in mesh.recipes:
-        pa, pb = point(la, ea), point(lb, eb)
-        out.append(pa + frac * (pb - pa))
-    return out
-
-
 def default_start_phase_m(problem: Problem) -> float:
     """Length of the start phase [m]: 10 m, or less so it ends on the home straight."""
     return min(10.0, 0.8 * problem.velodrome.straight_length_m / 2)
@@ -412,12 +253,12 @@ class PacingOptimizer:
     def _build(self, problem: Problem) -> None:
         m = self.method
         model = build_model()
-        tau, cmat, dvec = _collocation_matrices(m.degree, m.scheme)
+        tau, cmat, dvec = collocation_matrices(m.degree, m.scheme)
         self._tau = tau
         d = m.degree
         standing = problem.event.standing_start
         start_m = self.start_m if standing else 0.0
-        self.mesh = _build_mesh(problem, m, start_m)
+        self.mesh = build_mesh(problem, m, start_m)
         n2 = len(self.mesh.recipes) - 1
         n1 = m.start_intervals if standing else 0
         self.n1, self.n2 = n1, n2
@@ -491,7 +332,7 @@ class PacingOptimizer:
         w = ca.vertcat(*[ca.vec(sym) for _, sym in blocks])
 
         # ---- race phase ----------------------------------------------------------------------
-        knots = _knot_positions(
+        knots = knot_positions(
             self.mesh, q["lap_length_m"], q["bend_radius_m"], q["transition_length_m"]
         )
         knots = ca.vertcat(*knots)
@@ -538,7 +379,7 @@ class PacingOptimizer:
         # Smoothing: eps * integral of (dF/ds)^2 over the race phase, from differences between
         # successive collocation points, so its size does not depend on the mesh.
         nominal = np.asarray(
-            _knot_positions(
+            knot_positions(
                 self.mesh,
                 problem.velodrome.lap_length_m,
                 problem.velodrome.bend_radius_m,
@@ -722,8 +563,8 @@ class PacingOptimizer:
         """Evaluate the collocation polynomials at :data:`DENSE_POINTS` points per interval."""
         d, tau = self.method.degree, self._tau
         fine = np.linspace(0.0, 1.0, DENSE_POINTS + 1)[:-1]
-        state_basis = _lagrange_basis(tau, fine)  # (d+1) x points
-        control_basis = _lagrange_basis(tau[1:], fine)  # d x points
+        state_basis = lagrange_basis(tau, fine)  # (d+1) x points
+        control_basis = lagrange_basis(tau[1:], fine)  # d x points
 
         def phase(x_knots, x_col, u, start, step):
             n = x_knots.shape[1] - 1
