@@ -45,7 +45,9 @@ from __future__ import annotations
 
 import enum
 import math
+import os
 import shutil
+import tempfile
 import time
 import warnings
 from collections.abc import Callable, Mapping
@@ -100,7 +102,9 @@ CHUNK_S = 20.0
 JIT_OPTIONS: dict[str, Any] = {
     "jit": True,
     "compiler": "shell",
-    "jit_options": {"flags": ["-O2"]},
+    # Source and objects go to the system's temporary folder, never the user's directory.
+    "jit_name": "pacing_jit",
+    "jit_options": {"flags": ["-O2"], "directory": tempfile.gettempdir() + os.sep},
 }
 """CasADi options used to compile the rollout."""
 
