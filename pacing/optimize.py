@@ -100,8 +100,10 @@ class SolverStats:
 class OptimalPacing:
     """The optimal ride: finish time, splits, trajectories and solver statistics.
 
-    Series are given at the mesh knots and collocation points in race order (the start at
-    0 m first), so they describe the whole ride from the gun to the line.
+    ``series`` holds every quantity from the gun to the line: the collocation polynomials
+    (states, and the pedal force through its collocation values) evaluated at
+    :data:`DENSE_POINTS` points per interval, then the model at those states. ``nodes`` holds
+    the same at the knots and collocation points, where the NLP imposes its constraints.
     """
 
     problem: Problem
@@ -111,9 +113,9 @@ class OptimalPacing:
     solver: SolverStats
     warnings: tuple[str, ...] = ()
     start_phase_m: float = 0.0
-    dense: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-    """``time_s``, ``distance_m``, ``speed_com_mps`` and ``power_w`` sampled densely inside
-    every interval (see :meth:`power_against_time`)."""
+    nodes: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """The same quantities as ``series`` at the mesh knots and collocation points only:
+    the values the NLP itself holds, where its constraints are imposed."""
     raw: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -151,7 +153,7 @@ class OptimalPacing:
         per interval: a faithful rendering of the solution, not a straight line between
         collocation points.
         """
-        return self.dense["time_s"], self.dense["power_w"]
+        return self.series["time_s"], self.series["power_w"]
 
     def to_dict(self) -> dict:
         """JSON-ready summary: finish time, lap splits, series and solver status."""
@@ -559,8 +561,11 @@ class PacingOptimizer:
         return self._result(problem, pvec, raw, solver_stats)
 
     # ----------------------------------------------------------------------------------------
-    def _dense(self, parts, knots) -> dict[str, np.ndarray]:
-        """Evaluate the collocation polynomials at :data:`DENSE_POINTS` points per interval."""
+    def _dense(self, parts, knots) -> tuple[np.ndarray, ...]:
+        """Time, distance, speed, W' and force from the collocation polynomials.
+
+        :data:`DENSE_POINTS` points per interval (its start included), in ride order.
+        """
         d, tau = self.method.degree, self._tau
         fine = np.linspace(0.0, 1.0, DENSE_POINTS + 1)[:-1]
         state_basis = lagrange_basis(tau, fine)  # (d+1) x points
@@ -584,28 +589,50 @@ class PacingOptimizer:
             tk = np.concatenate([[0.0], np.cumsum(frac / frac.sum())]) * t1
             chunks, _, _ = phase(parts["X1"], parts["XC1"], parts["U1"], tk[:-1], np.diff(tk))
             for times, states, force in chunks:
-                pieces.append((times, states[0], states[1], force))
+                pieces.append((times, states[0], states[1], states[2], force))
         chunks, last, last_force = phase(
             parts["X2"], parts["XC2"], parts["U2"], knots[:-1], np.diff(knots)
         )
         for dist, states, force in chunks:
-            pieces.append((states[0], dist, states[1], force))
-        pieces.append((last[0], np.array([knots[-1]]), last[1], np.array([last_force])))
-        time_s = np.concatenate([p[0] for p in pieces])
-        dist = np.concatenate([p[1] for p in pieces])
-        speed = np.concatenate([p[2] for p in pieces])
-        force = np.concatenate([p[3] for p in pieces])
-        return {
-            "time_s": time_s,
+            pieces.append((states[0], dist, states[1], states[2], force))
+        pieces.append((last[0], np.array([knots[-1]]), last[1], last[2], np.array([last_force])))
+        time_s, dist, speed, w_kj, force = (
+            np.concatenate([p[i] for p in pieces]) for i in range(5)
+        )
+        return time_s, dist, speed, w_kj * W_SCALE, force
+
+    def _quantities(self, time_s, dist, speed, wbal, force, pvec) -> dict[str, np.ndarray]:
+        """Every reported quantity along the ride, from the model at the given states."""
+        model = build_model()
+        tracks = np.asarray(self.track.map(dist.size)(dist[None, :], pvec))
+        xs = np.vstack([speed, wbal])
+        _, vw, aux = model.dynamics.map(dist.size)(xs, force[None, :], tracks, pvec)
+        aux = np.asarray(aux)
+        out = {
             "distance_m": dist,
-            "speed_com_mps": speed,
+            "time_s": time_s,
             "power_w": np.maximum(force * speed, 0.0),
+            "force_n": force,
+            "speed_com_mps": speed,
+            "speed_wheel_mps": np.asarray(vw).ravel(),
+            "lean_deg": 90 - np.degrees(aux[AUX_NAMES.index("alpha_rad")]),
+            "w_prime_balance_j": wbal,
+            "banking_deg": np.degrees(tracks[1]),
         }
+        for name in (
+            "camber_deg",
+            "drag_n",
+            "rolling_n",
+            "slip_ratio",
+            "cadence_rpm",
+            "power_limit_w",
+        ):
+            out[name] = aux[AUX_NAMES.index(name)]
+        return out
 
     def _result(self, problem, pvec, raw, stats) -> OptimalPacing:
         parts = self._unpack(raw["x"])
         d, tau = self.method.degree, self._tau
-        model = build_model()
         knots = np.asarray(self._knots_fn(pvec)).ravel()
 
         def ordered(x_knots, x_col, pos_knots, pos_col, u):
@@ -640,29 +667,8 @@ class PacingOptimizer:
             speed = np.concatenate([x1[1], speed[1:]])
             wbal = np.concatenate([x1[2] * W_SCALE, wbal[1:]])
             force = np.concatenate([f1, force[1:]])
-        tracks = np.asarray(self.track.map(dist.size)(dist[None, :], pvec))
-        xs = np.vstack([speed, wbal])
-        _, vw, aux = model.dynamics.map(dist.size)(xs, force[None, :], tracks, pvec)
-        aux = np.asarray(aux)
-        series = {
-            "distance_m": dist,
-            "time_s": time_s,
-            "power_w": force * speed,
-            "force_n": force,
-            "speed_com_mps": speed,
-            "speed_wheel_mps": np.asarray(vw).ravel(),
-            "lean_deg": 90 - np.degrees(aux[AUX_NAMES.index("alpha_rad")]),
-            "w_prime_balance_j": wbal,
-        }
-        for name in (
-            "camber_deg",
-            "drag_n",
-            "rolling_n",
-            "slip_ratio",
-            "cadence_rpm",
-            "power_limit_w",
-        ):
-            series[name] = aux[AUX_NAMES.index(name)]
+        nodes = self._quantities(time_s, dist, speed, wbal, force, pvec)
+        series = self._quantities(*self._dense(parts, knots), pvec)
         splits = tuple(
             Split(float(knots[i]), float(parts["X2"][0, i]), flag)
             for i, flag in zip(self.mesh.lap_marks, self.mesh.lap_flags, strict=True)
@@ -675,19 +681,18 @@ class PacingOptimizer:
                 RuntimeWarning,
                 stacklevel=3,
             )
-        slip = np.abs(series["slip_ratio"]) > problem.bike.lateral_friction
+        slip = np.abs(nodes["slip_ratio"]) > problem.bike.lateral_friction
         if np.any(slip):
             first = float(dist[np.argmax(slip)])
             msg = (
                 f"tyre slips at s = {first:.0f} m: side/normal force "
-                f"{np.max(np.abs(series['slip_ratio'])):.2f} > {problem.bike.lateral_friction:g}"
+                f"{np.max(np.abs(nodes['slip_ratio'])):.2f} > {problem.bike.lateral_friction:g}"
             )
             notes.append(msg)
             warnings.warn(msg, RuntimeWarning, stacklevel=3)
-        dense = self._dense(parts, knots)
         return OptimalPacing(
             problem=problem,
-            dense=dense,
+            nodes=nodes,
             finish_time_s=float(parts["X2"][0, -1]),
             splits=splits,
             series=series,

@@ -1,4 +1,15 @@
-"""Figures, drawn with matplotlib's object API (no global state, no display needed)."""
+"""Figures, drawn with matplotlib's object API (no global state, no display needed).
+
+Every function returns a :class:`matplotlib.figure.Figure`; :func:`save` writes one to a file
+and closes it. Ride figures take a result object: an
+:class:`pacing.optimize.OptimalPacing` (which carries its problem) or a
+:class:`pacing.simulate.SimulationResult` (pass the problem it rode). Both have a ``series``
+mapping with ``distance_m``, ``time_s``, ``power_w``, ``speed_com_mps``, ``speed_wheel_mps``,
+``lean_deg`` (from the vertical) and ``w_prime_balance_j``, and ``splits``.
+
+Race distance is on the wheel path (the measurement line); bends (entry to exit) are shaded
+grey; speeds are drawn in km/h.
+"""
 
 from __future__ import annotations
 
@@ -12,19 +23,29 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
+from matplotlib.ticker import MultipleLocator
 
 from pacing.velodrome import Velodrome
 
+KMH = 3.6
+"""km/h per m/s."""
 
-def _coloured_path(ax, x, y, values, cmap, label):
+WHEEL_COLOUR = "C3"
+COM_COLOUR = "C0"
+POWER_COLOUR = "C2"
+
+
+def _coloured_path(ax, x, y, values, cmap, label, *, linewidth=4, shrink=0.8):
     points = np.column_stack([x, y]).reshape(-1, 1, 2)
     segments = np.concatenate([points[:-1], points[1:]], axis=1)
-    lines = LineCollection(segments, cmap=cmap, linewidths=4)
+    # Projecting caps overlap neighbouring segments, so no seams show between them.
+    lines = LineCollection(segments, cmap=cmap, linewidths=linewidth, capstyle="projecting")
     lines.set_array(0.5 * (values[:-1] + values[1:]))
     ax.add_collection(lines)
-    ax.figure.colorbar(lines, ax=ax, label=label, shrink=0.8)
+    ax.figure.colorbar(lines, ax=ax, label=label, shrink=shrink)
     ax.set_aspect("equal")
     ax.autoscale_view()
+    return lines
 
 
 def shade_bends(ax, velodrome: Velodrome, distance_max: float) -> None:
@@ -79,3 +100,659 @@ def save(fig, path: str | Path) -> Path:
     finally:
         plt.close(fig)
     return path
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers for ride figures
+
+
+def clock(seconds: float | None, decimals: int = 3) -> str:
+    """``m:ss.sss`` for a time in seconds (``"-"`` for None or NaN)."""
+    if seconds is None or not math.isfinite(seconds):
+        return "-"
+    scale = 10**decimals
+    total = round(seconds * scale)
+    minutes, rest = divmod(total, 60 * scale)
+    width = 3 + decimals if decimals else 2
+    return f"{minutes}:{rest / scale:0{width}.{decimals}f}"
+
+
+def _problem_of(result, problem):
+    """The problem a result rode: given, or the result's own (OptimalPacing carries it)."""
+    problem = problem if problem is not None else getattr(result, "problem", None)
+    if problem is None:
+        raise ValueError(
+            f"a {type(result).__name__} does not carry its problem; pass problem=... to plot it"
+        )
+    return problem
+
+
+def _series(result) -> dict[str, np.ndarray]:
+    series = getattr(result, "series", None)
+    if series is None:
+        raise ValueError(f"{type(result).__name__} has no series to plot")
+    return {name: np.asarray(values, dtype=float) for name, values in series.items()}
+
+
+def _kind(result) -> str:
+    """``"optimum"`` or ``"simulation"`` (by duck type), for titles."""
+    return "optimum" if hasattr(result, "solver") else "simulation"
+
+
+def _title(result, problem, what: str) -> str:
+    finish = getattr(result, "finish_time_s", None)
+    done = f"finish {clock(finish)}" if finish is not None else "not finished"
+    mode = getattr(result, "mode", None)
+    kind = _kind(result) + (f", {mode}" if mode is not None else "")
+    return f"{problem.name} ({kind}): {what}; {done}"
+
+
+def _distance_axis(ax, problem, end: float) -> None:
+    """Race-distance x axis: bends shaded, ticks every 500 m, minor ticks every lap."""
+    shade_bends(ax, problem.velodrome, end)
+    ax.set_xlim(0, end)
+    ax.xaxis.set_major_locator(MultipleLocator(500 if end > 1500 else 100))
+    ax.xaxis.set_minor_locator(MultipleLocator(problem.velodrome.lap_length_m))
+    ax.grid(alpha=0.35, which="major")
+    ax.grid(alpha=0.15, which="minor", axis="x")
+
+
+def _bend_legend_patch():
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor="0.9", edgecolor="none", label="bends (shaded)")
+
+
+def _speed_limits(speed_kmh: np.ndarray, distance: np.ndarray, lap: float) -> tuple[float, float]:
+    """Speed-axis limits that show the bends' few km/h, letting the standing start run off."""
+    after = speed_kmh[distance > lap] if np.any(distance > lap) else speed_kmh
+    top = float(np.nanmax(speed_kmh)) + 1.0
+    low = float(np.nanmin(after)) - 4.0
+    return max(0.0, math.floor(low)), math.ceil(top)
+
+
+# --------------------------------------------------------------------------------------------
+# Ride figures
+
+
+def _power_panel(ax, s, problem, *, limit=True):
+    d = s["distance_m"]
+    if "power_requested_w" in s and np.any(np.abs(s["power_requested_w"] - s["power_w"]) > 1):
+        ax.plot(d, s["power_requested_w"], color="0.5", lw=0.8, ls="--", label="requested")
+    ax.plot(d, s["power_w"], color=POWER_COLOUR, lw=1.4, label="crank power")
+    if limit and "power_limit_w" in s:
+        ax.plot(d, s["power_limit_w"], color="C1", lw=0.9, ls=":", label="pedalling limit")
+    ax.axhline(problem.rider.cp_w, color="k", lw=0.9, ls="--", label="CP")
+    ax.set_ylabel("power [W]")
+    ax.set_ylim(0, 1.08 * max(float(np.nanmax(s["power_w"])), problem.rider.cp_w))
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=[*handles, _bend_legend_patch()], loc="center right", fontsize=9)
+
+
+def _speed_panel(ax, s, problem):
+    d = s["distance_m"]
+    wheel, com = KMH * s["speed_wheel_mps"], KMH * s["speed_com_mps"]
+    ax.plot(d, wheel, color=WHEEL_COLOUR, lw=1.1, label="wheels (what a lap timer sees)")
+    ax.plot(d, com, color=COM_COLOUR, lw=1.1, label="centre of mass")
+    low, top = _speed_limits(wheel, d, problem.velodrome.lap_length_m)
+    ax.set_ylim(low, top)
+    ax.set_ylabel("speed [km/h]")
+    ax.legend(loc="lower right", fontsize=9)
+    if low > 0:
+        ax.annotate(
+            "standing start\nbelow the axis",
+            (0.035, 0.04),
+            xycoords="axes fraction",
+            fontsize=8,
+            color="0.35",
+        )
+
+
+def _lean_panel(ax, s, problem, end):
+    fine = np.linspace(0, end, max(2000, int(end * 2)))
+    ax.plot(
+        fine,
+        np.degrees(problem.velodrome.banking(fine)),
+        color="0.45",
+        lw=0.9,
+        ls="--",
+        label="track banking",
+    )
+    ax.plot(s["distance_m"], s["lean_deg"], color="C4", lw=1.2, label="lean from vertical")
+    ax.set_ylabel("angle [deg]")
+    ax.set_ylim(0, max(60.0, float(np.nanmax(s["lean_deg"])) + 5))
+    ax.legend(loc="upper right", ncols=2, fontsize=9)
+
+
+def _w_prime_panel(ax, s, problem):
+    d = s["distance_m"]
+    w0 = problem.rider.w_prime_j / 1000
+    ax.plot(d, s["w_prime_balance_j"] / 1000, color="C5", lw=1.4, label="differential model")
+    low = min(0.0, float(np.nanmin(s["w_prime_balance_j"])) / 1000)
+    if "w_prime_balance_integral_j" in s:
+        integral = s["w_prime_balance_integral_j"] / 1000
+        ax.plot(d, integral, color="C6", lw=1.1, ls="--", label="integral model")
+        low = min(low, float(np.nanmin(integral)))
+    ax.axhline(w0, color="0.5", lw=0.8, ls=":", label=f"W' = {w0:g} kJ")
+    ax.axhline(0.0, color="k", lw=0.9)
+    ax.set_ylim(low - 0.05 * w0, 1.12 * w0)
+    ax.set_ylabel("W' balance [kJ]")
+    ax.legend(loc="upper right", fontsize=9, ncols=3)
+
+
+def _ride_panels(result, problem, panels, what, heights=None):
+    problem = _problem_of(result, problem)
+    s = _series(result)
+    d = s["distance_m"]
+    end = float(d[-1]) if d.size else problem.event.distance_m
+    fig, axes = plt.subplots(
+        len(panels),
+        1,
+        figsize=(11, 1.0 + 2.9 * len(panels)),
+        sharex=True,
+        layout="constrained",
+        height_ratios=heights,
+    )
+    for ax, panel in zip(axes, panels, strict=True):
+        if panel == "power":
+            _power_panel(ax, s, problem)
+        elif panel == "speed":
+            _speed_panel(ax, s, problem)
+        elif panel == "lean":
+            _lean_panel(ax, s, problem, end)
+        else:
+            _w_prime_panel(ax, s, problem)
+        _distance_axis(ax, problem, end)
+    axes[0].set_title(_title(result, problem, what))
+    axes[-1].set_xlabel("race distance [m] (wheel path)")
+    return fig
+
+
+def power_speed_figure(result, problem=None):
+    """Power and speed (wheels and centre of mass) against race distance, bends shaded.
+
+    Parameters
+    ----------
+    result : OptimalPacing or SimulationResult
+        The ride.
+    problem : Problem, optional
+        The problem ridden; needed for a SimulationResult.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    return _ride_panels(result, problem, ("power", "speed"), "power and speed")
+
+
+def lean_w_prime_figure(result, problem=None):
+    """Lean angle (with the track's banking) and W' balance against race distance.
+
+    Lean is from the vertical (0 upright); where it equals the banking the bicycle stands
+    square to the track (no camber, no scrub, eq. 16).
+
+    Parameters
+    ----------
+    result : OptimalPacing or SimulationResult
+        The ride.
+    problem : Problem, optional
+        The problem ridden; needed for a SimulationResult.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    return _ride_panels(result, problem, ("lean", "w_prime"), "lean and W' balance")
+
+
+def ride_figure(result, problem=None):
+    """Power, speed, lean and W' balance against race distance in one figure.
+
+    The figure of ``pacing optimize --plot``.
+
+    Parameters
+    ----------
+    result : OptimalPacing or SimulationResult
+        The ride.
+    problem : Problem, optional
+        The problem ridden; needed for a SimulationResult.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    return _ride_panels(
+        result,
+        problem,
+        ("power", "speed", "lean", "w_prime"),
+        "power, speed, lean and W' balance",
+        heights=[1.2, 1.2, 0.9, 0.9],
+    )
+
+
+def simulation_figure(result, problem=None):
+    """Power, speeds and W' balance against race distance, bends shaded.
+
+    The figure of ``pacing simulate --plot`` (formerly ``pacing.plots_ride``).
+
+    Parameters
+    ----------
+    result : OptimalPacing or SimulationResult
+        The ride.
+    problem : Problem, optional
+        The problem ridden; needed for a SimulationResult.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    return _ride_panels(
+        result,
+        problem,
+        ("power", "speed", "w_prime"),
+        "power, speed and W' balance",
+        heights=[1.2, 1.2, 1],
+    )
+
+
+def lap_average(result, problem=None, *, lap: int | None = None, points: int = 501):
+    """Speeds over one lap, or averaged over the laps of the race's steady middle.
+
+    Parameters
+    ----------
+    result : OptimalPacing or SimulationResult
+        The ride.
+    problem : Problem, optional
+        The problem ridden; needed for a SimulationResult.
+    lap : int, optional
+        Lap number from 1. None averages laps 2 to N-1 of the N whole laps ridden (laps 2-15
+        of a 4 km pursuit on a 250 m track), leaving out the standing start and the finish;
+        with fewer than three whole laps, the last whole lap.
+    points : int
+        Lap-distance samples.
+
+    Returns
+    -------
+    dict
+        ``lap_distance_m``; ``speed_wheel_mps`` and ``speed_com_mps`` (mean over the laps),
+        ``speed_wheel_laps_mps`` (one row per lap),
+        ``power_w`` (mean), ``laps`` (the lap numbers used) and ``label`` (e.g.
+        ``"mean of laps 2-15"``).
+    """
+    problem = _problem_of(result, problem)
+    s = _series(result)
+    length = problem.velodrome.lap_length_m
+    whole = math.floor(float(s["distance_m"][-1]) / length + 1e-9)
+    if whole < 1:
+        raise ValueError(
+            f"the ride covers {float(s['distance_m'][-1]):.1f} m, less than one {length:g} m lap"
+        )
+    if lap is None:
+        laps = list(range(2, whole)) if whole >= 3 else [whole]
+        label = f"mean of laps {laps[0]}-{laps[-1]}" if len(laps) > 1 else f"lap {laps[0]}"
+    else:
+        if not isinstance(lap, int) or not 1 <= lap <= whole:
+            raise ValueError(f"lap must be a whole lap ridden, 1 to {whole}, got {lap!r}")
+        laps, label = [lap], f"lap {lap}"
+    x = np.linspace(0.0, length, points)
+    d = s["distance_m"]
+    # Distance never decreases, but a start from rest can repeat it: keep the last of equals.
+    keep = np.append(np.diff(d) > 0, True)
+    rows = {name: [] for name in ("speed_wheel_mps", "speed_com_mps", "power_w")}
+    for k in laps:
+        at = (k - 1) * length + x
+        for name in rows:
+            rows[name].append(np.interp(at, d[keep], s[name][keep]))
+    stack = {name: np.vstack(values) for name, values in rows.items()}
+    return {
+        "lap_distance_m": x,
+        "speed_wheel_mps": stack["speed_wheel_mps"].mean(axis=0),
+        "speed_com_mps": stack["speed_com_mps"].mean(axis=0),
+        "speed_wheel_laps_mps": stack["speed_wheel_mps"],
+        "power_w": stack["power_w"].mean(axis=0),
+        "laps": laps,
+        "label": label,
+    }
+
+
+def lap_figure(result, problem=None, *, lap: int | None = None):
+    """The lap in plan view coloured by wheel speed, and speeds and power around the lap.
+
+    Race distance is mapped to lap distance (modulo the lap length) onto the plan view of
+    :meth:`pacing.velodrome.Velodrome.layout`.
+
+    Parameters
+    ----------
+    result : OptimalPacing or SimulationResult
+        The ride.
+    problem : Problem, optional
+        The problem ridden; needed for a SimulationResult.
+    lap : int, optional
+        One lap (from 1), or None for the mean of the middle laps (see :func:`lap_average`);
+        the title says which.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    problem = _problem_of(result, problem)
+    v = problem.velodrome
+    mean = lap_average(result, problem, lap=lap)
+    fig = plt.figure(figsize=(12, 5.6), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.15, 1])
+    plan = fig.add_subplot(grid[:, 0])
+    s, x, y = v.layout(1001)
+    wheel = KMH * np.interp(s, mean["lap_distance_m"], mean["speed_wheel_mps"])
+    _coloured_path(plan, x, y, wheel, "plasma", "wheel speed [km/h]", linewidth=8, shrink=0.6)
+    plan.plot([0], [0], "k|", ms=22, mew=2.5)
+    plan.annotate(
+        "pursuit line",
+        (0, 0),
+        (0, -16),
+        textcoords="offset points",
+        fontsize=9,
+        ha="center",
+        va="top",
+    )
+    # Direction of travel (anticlockwise, infield on the rider's left) and the fastest point.
+    plan.annotate(
+        "direction of travel",
+        (12.0, 6.0),
+        (-12.0, 6.0),
+        arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 1.5},
+        fontsize=9,
+        va="center",
+        ha="right",
+    )
+    fastest = int(np.argmax(wheel))
+    plan.plot(x[fastest], y[fastest], "o", mfc="none", mec="k", ms=12, mew=1.5)
+    plan.annotate(
+        f"fastest {wheel[fastest]:.1f} km/h\nat {s[fastest]:.0f} m",
+        (x[fastest], y[fastest]),
+        (8, 8),
+        textcoords="offset points",
+        fontsize=9,
+    )
+    plan.set_xlabel("x [m]")
+    plan.set_ylabel("y [m]")
+    pad = 0.12 * (x.max() - x.min())
+    plan.set_xlim(x.min() - pad, x.max() + pad)
+    plan.set_ylim(y.min() - pad, y.max() + pad)
+    plan.set_title(f"{v.name}: wheel speed, {mean['label']}")
+
+    ax_v = fig.add_subplot(grid[0, 1])
+    ax_p = fig.add_subplot(grid[1, 1], sharex=ax_v)
+    d = mean["lap_distance_m"]
+    if len(mean["laps"]) > 1:
+        for i, single in enumerate(mean["speed_wheel_laps_mps"]):
+            label = "wheels, each lap" if i == 0 else None
+            ax_v.plot(d, KMH * single, color=WHEEL_COLOUR, lw=0.5, alpha=0.3, label=label)
+    ax_v.plot(d, KMH * mean["speed_wheel_mps"], color=WHEEL_COLOUR, lw=1.6, label="wheels")
+    ax_v.plot(d, KMH * mean["speed_com_mps"], color=COM_COLOUR, lw=1.6, label="centre of mass")
+    ax_v.set_ylabel("speed [km/h]")
+    ax_v.legend(loc="best", fontsize=8)
+    ax_v.set_title(f"around the lap ({mean['label']})")
+    ax_p.plot(d, mean["power_w"], color=POWER_COLOUR, lw=1.6, label="crank power")
+    ax_p.axhline(problem.rider.cp_w, color="k", lw=0.9, ls="--", label="CP")
+    ax_p.set_ylabel("power [W]")
+    ax_p.set_xlabel("lap distance from the pursuit line [m]")
+    ax_p.legend(loc="lower center", fontsize=8, ncols=2)
+    for ax in (ax_v, ax_p):
+        shade_bends(ax, v, v.lap_length_m)
+        ax.set_xlim(0, v.lap_length_m)
+        ax.grid(alpha=0.35)
+    return fig
+
+
+def predicted_times(result, distances) -> np.ndarray:
+    """Predicted time [s] at each race distance [m]; NaN beyond the distance reached.
+
+    Exact at the result's own splits; elsewhere interpolated linearly in the series (its
+    samples are metres apart, so the error is well below a millisecond).
+    """
+    distances = np.asarray(distances, dtype=float)
+    s = _series(result)
+    d, t = s["distance_m"], s["time_s"]
+    keep = np.append(np.diff(d) > 0, True)
+    out = np.interp(distances, d[keep], t[keep], right=np.nan)
+    for split in getattr(result, "splits", ()):
+        out[np.abs(distances - split.distance_m) < 1e-6] = split.time_s
+    finish = getattr(result, "finish_time_s", None)
+    problem = getattr(result, "problem", None)
+    total = problem.event.distance_m if problem is not None else getattr(result, "distance_m", 0)
+    if finish is not None:
+        out[np.abs(distances - float(total)) < 1e-6] = finish
+    return out
+
+
+def _difference_figure(distance, predicted, actual, *, title, predicted_label, actual_label):
+    distance = np.asarray(distance, dtype=float)
+    diff = np.asarray(predicted, dtype=float) - np.asarray(actual, dtype=float)
+    # Milliseconds when the differences are small (a check), else seconds.
+    small = np.all(np.abs(diff[np.isfinite(diff)]) < 0.1)
+    scale, unit = (1000.0, "ms") if small else (1.0, "s")
+    diff = diff * scale
+    fig, (ax_c, ax_i) = plt.subplots(2, 1, figsize=(11, 7), sharex=True, layout="constrained")
+    ax_c.axhline(0.0, color="k", lw=0.9)
+    ax_c.plot(distance, diff, "o-", color="C0", lw=1.4, ms=4)
+    finite = np.flatnonzero(np.isfinite(diff))
+    if finite.size:
+        last = finite[-1]
+        low, high = ax_c.get_ylim()
+        upper = diff[last] < 0.5 * (low + high)
+        ax_c.text(
+            0.99,
+            0.95 if upper else 0.05,
+            f"{diff[last]:+.{1 if small else 2}f} {unit} at {distance[last]:g} m",
+            transform=ax_c.transAxes,
+            ha="right",
+            va="top" if upper else "bottom",
+            fontsize=11,
+            fontweight="bold",
+            bbox={"facecolor": "white", "edgecolor": "0.7", "alpha": 0.9},
+        )
+    ax_c.set_ylabel(f"{predicted_label} − {actual_label}\ncumulative time [{unit}]")
+    ax_c.set_title(title)
+    ax_c.annotate(
+        f"above 0: {predicted_label} behind (slower)\nbelow 0: {predicted_label} ahead (faster)",
+        (0.01, 0.97),
+        xycoords="axes fraction",
+        va="top",
+        fontsize=8,
+        color="0.35",
+        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8},
+    )
+    start = np.concatenate([[0.0], distance[:-1]])
+    interval = np.diff(np.concatenate([[0.0], diff]))
+    colours = np.where(interval > 0, "C3", "C0")
+    ax_i.bar(start, interval, width=distance - start, align="edge", color=colours, alpha=0.8)
+    ax_i.axhline(0.0, color="k", lw=0.9)
+    ax_i.set_ylabel(f"difference per split\ninterval [{unit}]")
+    ax_i.set_xlabel("race distance [m]")
+    for ax in (ax_c, ax_i):
+        ax.grid(alpha=0.35)
+        ax.set_xlim(0, float(distance[-1]) * 1.01)
+        if distance[-1] > 1500:
+            ax.xaxis.set_major_locator(MultipleLocator(500))
+    return fig
+
+
+def splits_figure(result, actual, problem=None, *, label: str = "model"):
+    """Predicted minus actual split times against distance (Lukes et al. 2012, Figure 8).
+
+    Parameters
+    ----------
+    result : OptimalPacing or SimulationResult
+        The prediction.
+    actual : ActualSplits-like
+        Anything with ``distance_m`` and ``time_s`` arrays (see
+        :class:`pacing.report.ActualSplits`), and optionally ``source``.
+    problem : Problem, optional
+        Only for the title (default: the result's own, if any).
+    label : str
+        Name of the prediction in labels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Top: the cumulative difference at each split (positive: the model is slower than
+        the ride). Bottom: the difference gained or lost over each split interval.
+    """
+    distance = np.asarray(actual.distance_m, dtype=float)
+    ridden = np.asarray(actual.time_s, dtype=float)
+    predicted = predicted_times(result, distance)
+    problem = problem if problem is not None else getattr(result, "problem", None)
+    name = problem.name if problem is not None else getattr(result, "problem_name", "")
+    source = getattr(actual, "source", "")
+    title = f"{name}: {label} against ridden splits" + (f" ({source})" if source else "")
+    return _difference_figure(
+        distance, predicted, ridden, title=title, predicted_label=label, actual_label="ridden"
+    )
+
+
+def agreement_figure(optimum, replay):
+    """Replay minus optimum at each half lap: the forward simulation as a check.
+
+    Parameters
+    ----------
+    optimum : OptimalPacing
+        The optimiser's result.
+    replay : SimulationResult
+        Its power against time ridden through :func:`pacing.simulate.simulate`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    distance = np.array([s.distance_m for s in optimum.splits])
+    reference = np.array([s.time_s for s in optimum.splits])
+    replayed = predicted_times(replay, distance)
+    replayed_finish = (
+        clock(replay.finish_time_s) if replay.finish_time_s is not None else "(not finished)"
+    )
+    title = (
+        f"{optimum.problem.name}: optimum {clock(optimum.finish_time_s)} replayed by the "
+        f"simulator {replayed_finish}"
+    )
+    return _difference_figure(
+        distance,
+        replayed,
+        reference,
+        title=title,
+        predicted_label="replay",
+        actual_label="optimum",
+    )
+
+
+def _quantity(value, unit: str) -> str:
+    """``"0.01 m^2"``, or the bare number for a dimensionless unit ("", "-", "1")."""
+    unit = (unit or "").strip()
+    return f"{value:g}" if unit in ("", "-", "1") else f"{value:g} {unit}"
+
+
+def sensitivity_figure(report, *, top: int | None = None):
+    """Ranking of parameters by their effect on finish time: horizontal bars.
+
+    Parameters
+    ----------
+    report : SensitivityReport-like
+        Anything with ``rows`` (each with ``label``, ``value``, ``unit``, ``step``,
+        ``step_unit`` and ``seconds_per_step``), ``finish_time_s`` and ``method``.
+    top : int, optional
+        Show only the ``top`` largest effects.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One bar per parameter, seconds of finish time per practical step (the step the
+        label names, in the direction of an increase); red bars cost time, blue bars save
+        it.
+    """
+    rows = sorted(report.rows, key=lambda r: abs(r.seconds_per_step), reverse=True)
+    if top is not None:
+        rows = rows[:top]
+    if not rows:
+        raise ValueError("the sensitivity report has no rows to plot")
+    rows = rows[::-1]  # largest at the top
+    values = np.array([r.seconds_per_step for r in rows], dtype=float)
+    labels = [
+        f"{r.label}\n+{getattr(r, 'step_text', None) or _quantity(r.step, r.step_unit)} "
+        f"(now {_quantity(float(f'{r.value:.4g}'), r.unit)})"
+        for r in rows
+    ]
+    fig, ax = plt.subplots(figsize=(10, 1.0 + 0.55 * len(rows)), layout="constrained")
+    colours = np.where(values > 0, "C3", "C0")
+    ax.barh(np.arange(len(rows)), values, color=colours, alpha=0.85)
+    ax.set_yticks(np.arange(len(rows)), labels, fontsize=9)
+    ax.axvline(0.0, color="k", lw=0.9)
+    span = float(np.max(np.abs(values))) or 1.0
+    for i, value in enumerate(values):
+        ax.annotate(
+            f"{value:+.2f} s",
+            (value, i),
+            (4 if value >= 0 else -4, 0),
+            textcoords="offset points",
+            ha="left" if value >= 0 else "right",
+            va="center",
+            fontsize=9,
+        )
+    ax.set_xlim(-1.3 * span if values.min() < 0 else 0, 1.3 * span if values.max() > 0 else 0)
+    ax.set_xlabel("change in finish time per step [s]  (red: slower, blue: faster)")
+    ax.grid(alpha=0.35, axis="x")
+    ax.set_title(
+        f"What a practical step of each parameter is worth (finish {clock(report.finish_time_s)},"
+        f" {report.method})"
+    )
+    return fig
+
+
+def comparison_figure(comparison):
+    """Two scenarios lap by lap: lap times, and the gap (other minus base) lap by lap.
+
+    Parameters
+    ----------
+    comparison : pacing.compare.Comparison
+        The two optima.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    rows = comparison.lap_rows()
+    laps = np.array([r["lap"] for r in rows])
+    base = np.array([r["base_lap_s"] for r in rows])
+    other = np.array([r["other_lap_s"] for r in rows])
+    gap = np.array([r["cumulative_difference_s"] for r in rows])
+    fig, (ax_t, ax_d) = plt.subplots(2, 1, figsize=(11, 7), sharex=True, layout="constrained")
+    ax_t.plot(laps, base, "o-", color="C0", label=f"base: {comparison.base_label}")
+    ax_t.plot(laps, other, "s-", color="C3", label=f"other: {comparison.other_label}")
+    ax_t.set_ylabel("lap time [s]")
+    ax_t.legend(loc="upper right", fontsize=9)
+    steady = np.concatenate([base[1:], other[1:]]) if base.size > 1 else base
+    ax_t.set_ylim(float(steady.min()) - 0.5, float(steady.max()) + 0.5)
+    if base.size > 1:
+        ax_t.annotate(
+            f"lap 1 (standing start, off the axis): {base[0]:.2f} s and {other[0]:.2f} s",
+            (0.45, 0.95),
+            xycoords="axes fraction",
+            va="top",
+            ha="center",
+            fontsize=8,
+            color="0.35",
+        )
+    ax_t.set_title(
+        f"{comparison.other_label} against {comparison.base_label}: "
+        f"{comparison.finish_difference_s:+.3f} s at the finish"
+    )
+    per_lap = np.array([r["difference_s"] for r in rows])
+    ax_d.bar(laps, per_lap, color=np.where(per_lap > 0, "C3", "C0"), alpha=0.8, label="per lap")
+    ax_d.plot(laps, gap, "k.-", label="cumulative")
+    ax_d.axhline(0.0, color="k", lw=0.9)
+    ax_d.set_ylabel("other − base [s]")
+    ax_d.set_xlabel("lap")
+    ax_d.legend(loc="best", fontsize=9)
+    for ax in (ax_t, ax_d):
+        ax.grid(alpha=0.35)
+        ax.xaxis.set_major_locator(MultipleLocator(1))
+        ax.set_xlim(0.4, laps[-1] + 0.6)
+    return fig

@@ -38,7 +38,7 @@ def test_solves_default_problem(default_result):
 
 
 def test_every_constraint_holds(default_result):
-    s = default_result.series
+    s = default_result.nodes
     # At rest on the pursuit line at the gun (equality constraints hold to ~1e-12).
     assert s["time_s"][0] == 0.0
     assert s["speed_com_mps"][0] == pytest.approx(0.0, abs=1e-9)
@@ -55,7 +55,7 @@ def test_every_constraint_holds(default_result):
 
 
 def test_start_is_all_out_and_regular(default_result):
-    s = default_result.series
+    s = default_result.nodes
     early = (s["time_s"] > 0) & (s["time_s"] < 6)
     # de Koning et al. 1999: the fastest 4 km starts all-out; here the legs' limit binds.
     np.testing.assert_allclose(s["power_w"][early], s["power_limit_w"][early], rtol=1e-3)
@@ -86,7 +86,7 @@ def test_straight_course_known_result():
     straight = ca.Function("straight", [s, p], [ca.vertcat(0 * s, beta + 0 * s)])
     result = PacingOptimizer(problem, DEFAULT, track=straight).solve()
     assert result.success
-    ser = result.series
+    ser = result.nodes
     cruise = (ser["distance_m"] > 400) & (ser["w_prime_balance_j"] > 500)
     speed = ser["speed_com_mps"][cruise]
     power = ser["power_w"][cruise]
@@ -137,7 +137,7 @@ def test_fatigue_limit_costs_time(default_result):
     )
     result = optimize(tired)
     assert result.success
-    s = result.series
+    s = result.nodes
     frac = s["w_prime_balance_j"] / tired.rider.w_prime_j
     limit = s["power_limit_w"] * frac + tired.rider.cp_w * (1 - frac)
     assert np.all(s["power_w"][1:] <= limit[1:] + 1e-3)

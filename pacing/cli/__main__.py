@@ -1,0 +1,7 @@
+"""``python -m pacing.cli``."""
+
+import sys
+
+from pacing.cli import main
+
+sys.exit(main())

@@ -1,0 +1,225 @@
+"""``pacing report`` and ``pacing compare``: an HTML report, and two scenarios side by side."""
+
+from __future__ import annotations
+
+import math
+
+from pacing.cli._common import CommandError, add_problem_options
+
+
+def cmd_report(args) -> int:
+    """Write an HTML report, its figures and the lap schedule into a directory."""
+    from pacing.io.problems import load_problem
+    from pacing.plots import clock
+    from pacing.report import build_report, read_splits, write_report
+
+    problem = load_problem(args.problem, args.overrides)
+    power = None
+    if args.power:
+        from pacing.io.power import read_power_file
+
+        power = read_power_file(args.power)
+    actual = read_splits(args.splits) if args.splits else None
+    report = build_report(
+        problem,
+        power=power,
+        actual=actual,
+        sensitivity=args.sensitivity,
+        continue_with_generic=args.continue_generic,
+    )
+    written = write_report(report, args.out)
+    result = report.summary["result"]
+    print(f"{report.title}")
+    finish = result.finish_time_s
+    if finish is not None:
+        print(f"  finish {clock(finish)} ({finish:.3f} s)")
+    else:
+        print(
+            f"  not finished: {result.distance_reached_m:,.1f} m of {result.distance_m:,.0f} m "
+            f"at {result.time_reached_s:.1f} s"
+        )
+    agree = report.summary.get("agreement")
+    if agree:
+        print(
+            f"  replayed by the simulator: {clock(agree['replay_s'])} "
+            f"({agree['difference_s'] * 1000:+.1f} ms; largest half-lap difference "
+            f"{agree['max_split_difference_s'] * 1000:.1f} ms)"
+        )
+    splits = report.summary.get("splits")
+    if splits and math.isfinite(splits["final_difference_s"]):
+        final = splits["final_difference_s"]
+        print(
+            f"  against {splits['count']} ridden splits: {final:+.2f} s at the last "
+            f"({'slower' if final > 0 else 'faster'} than ridden)"
+        )
+    for note in report.summary.get("notes", ()):
+        print(f"  note: {note}")
+    for key in ("html", "schedule", "csv"):
+        print(f"  wrote {written[key]}")
+    figures = [written[name].name for name in report.figures]
+    print(f"  wrote {len(figures)} figures in {written['html'].parent}: {', '.join(figures)}")
+    if hasattr(result, "solver") and not result.success:
+        raise CommandError(f"optimisation failed: {result.solver.status} (report written)")
+    if not hasattr(result, "solver") and not result.finished:
+        raise CommandError(
+            f"the ride ends after {result.distance_reached_m:,.1f} m of "
+            f"{result.distance_m:,.0f} m (report written; --continue-generic rides on)"
+        )
+    return 0
+
+
+def _row(cells, widths) -> str:
+    return "  " + "".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True))
+
+
+def cmd_compare(args) -> int:
+    """Optimise two scenarios and print the difference in finish and lap times."""
+    from pacing.compare import compare, first_order_difference, load_scenarios
+    from pacing.plots import clock
+
+    base, other, base_label, other_label = load_scenarios(args.base, args.other, args.overrides)
+    result = compare(base, other, base_label=base_label, other_label=other_label)
+    print(f"Compare  base: {result.base_label}")
+    print(f"        other: {result.other_label}")
+    if result.changes:
+        for key, a, b in result.changes:
+            print(f"  {key}: {a!r} -> {b!r}")
+    else:
+        print("  the two problems are the same")
+    how = (
+        "one optimiser, the other warm-started from the base"
+        if result.shared_optimizer
+        else "two optimisers (different race structure)"
+    )
+    print(
+        f"  solved with {how}: {result.base.solver.iterations} and "
+        f"{result.other.solver.iterations} iterations, {result.wall_s:.1f} s in all"
+    )
+    print()
+    if result.same_laps():
+        widths = (5, 10, 10, 10, 9, 12, 12, 9)
+        print(_row(("lap", "distance", "base", "other", "diff", "base", "other", "diff"), widths))
+        print(_row(("", "[m]", "lap [s]", "lap [s]", "[s]", "cum.", "cum.", "[s]"), widths))
+        for row in result.lap_rows():
+            print(
+                _row(
+                    (
+                        row["lap"],
+                        f"{row['distance_m']:.0f}",
+                        f"{row['base_lap_s']:.3f}",
+                        f"{row['other_lap_s']:.3f}",
+                        f"{row['difference_s']:+.3f}",
+                        clock(row["base_cumulative_s"], 2),
+                        clock(row["other_cumulative_s"], 2),
+                        f"{row['cumulative_difference_s']:+.3f}",
+                    ),
+                    widths,
+                )
+            )
+        print()
+    diff = result.finish_difference_s
+    print(
+        f"  finish: base {clock(result.base.finish_time_s)}, other "
+        f"{clock(result.other.finish_time_s)}: {diff:+.3f} s "
+        f"({'faster' if diff < 0 else 'slower' if diff > 0 else 'the same'}, "
+        f"{100 * diff / result.base.finish_time_s:+.2f} %)"
+    )
+    if args.first_order:
+        try:
+            estimate = first_order_difference(result)
+        except ValueError as exc:
+            print(f"  first-order estimate: not available ({exc})")
+        else:
+            terms = ", ".join(
+                f"dT/d({key}) = {d:+.4g} s per unit" for key, (d, _, _) in estimate["terms"].items()
+            )
+            print(
+                f"  first-order estimate from the base's gradient: "
+                f"{estimate['estimate_s']:+.3f} s ({terms})"
+            )
+    for note in result.notes:
+        print(f"  note: {note}")
+    for label, side in (("base", result.base), ("other", result.other)):
+        for warning in side.warnings:
+            print(f"  warning ({label}): {warning}")
+    if args.json:
+        from pacing.io.results import write_json
+
+        document = result.to_dict()
+        if args.first_order and "estimate" in locals():
+            document["first_order"] = {
+                "estimate_s": estimate["estimate_s"],
+                "terms": {k: list(v) for k, v in estimate["terms"].items()},
+            }
+        print(f"  wrote {write_json(args.json, document)}")
+    if args.plot:
+        from pacing import plots
+
+        if result.same_laps():
+            print(f"  wrote {plots.save(plots.comparison_figure(result), args.plot)}")
+        else:
+            print("  no plot: the two scenarios have different laps")
+    if not result.success:
+        failed = [
+            f"{label}: {side.solver.status}"
+            for label, side in (("base", result.base), ("other", result.other))
+            if not side.success
+        ]
+        raise CommandError("optimisation failed (" + "; ".join(failed) + ")")
+    if not math.isfinite(diff):
+        raise CommandError("the finish-time difference is not a number")
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``report`` and ``compare`` sub-commands to ``pacing``'s subparsers object."""
+    p = sub.add_parser(
+        "report",
+        help="write an HTML report, figures and a printable lap schedule into a directory",
+        description="Without --power: the optimal pacing, checked by replaying it through the "
+        "simulator. With --power: the replay of that power file.",
+    )
+    add_problem_options(p)
+    p.add_argument("--power", metavar="FILE", help="power file (FIT or CSV) to replay")
+    p.add_argument(
+        "--splits",
+        metavar="FILE",
+        help="ridden split times, CSV with columns distance_m,time_s, to compare with",
+    )
+    p.add_argument(
+        "--continue-generic",
+        action="store_true",
+        help="with --power: if the file ends early, ride on with the generic profile",
+    )
+    p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="add the ranking of parameters by seconds per practical step",
+    )
+    p.add_argument("--out", metavar="DIR", required=True, help="directory to write into")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser(
+        "compare",
+        help="optimise two scenarios and show the difference in finish and lap times",
+        description="OTHER defaults to BASE with the --set overrides applied; with OTHER "
+        "given, the overrides apply to OTHER.",
+    )
+    p.add_argument("base", metavar="BASE", help="problem TOML file or built-in name")
+    p.add_argument("other", metavar="OTHER", nargs="?", help="problem TOML file or built-in name")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="change one value of the other scenario, e.g. --set rider.cda_m2=0.18 (repeatable)",
+    )
+    p.add_argument(
+        "--first-order",
+        action="store_true",
+        help="also estimate the difference from the base's gradient (finite differences)",
+    )
+    p.add_argument("--json", metavar="OUT", help="write the comparison as JSON")
+    p.add_argument("--plot", metavar="OUT.png", help="draw lap times and the gap lap by lap")
+    p.set_defaults(func=cmd_compare)

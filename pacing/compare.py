@@ -1,0 +1,330 @@
+"""Scenario comparison: two problems optimised, their finish and lap times side by side.
+
+:func:`compare` optimises a base problem and another (a change of equipment, position, venue
+or rider) and returns a :class:`Comparison`. When the two share a race structure (same
+event, lap length and power-limit model; see
+:meth:`pacing.optimize.PacingOptimizer.check_compatible`) one optimiser is built and the
+second solve is warm-started from the first, which takes a fraction of the time.
+
+:func:`first_order_difference` estimates the same difference from the gradient of the
+optimum's finish time at the base (central finite differences), which shows how far the
+change is from linear.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pacing.optimize import Collocation, OptimalPacing, PacingOptimizer
+from pacing.problem import SECTIONS, Problem
+
+__all__ = [
+    "Comparison",
+    "compare",
+    "first_order_difference",
+    "load_scenarios",
+    "problem_changes",
+    "with_value",
+]
+
+
+def problem_changes(base: Problem, other: Problem) -> tuple[tuple[str, Any, Any], ...]:
+    """Every ``section.key`` whose value differs, as ``(key, base value, other value)``.
+
+    Derived quantities count too: the drag area when CdA comes from eq. 15, and the air
+    pressure when it comes from the altitude.
+    """
+    changes = []
+    for section in SECTIONS:
+        a, b = getattr(base, section), getattr(other, section)
+        for f in dataclasses.fields(a):
+            if f.name == "source":
+                continue
+            va, vb = getattr(a, f.name), getattr(b, f.name)
+            if va != vb:
+                changes.append((f"{section}.{f.name}", va, vb))
+    keys = {key for key, _, _ in changes}
+    if base.rider.drag_area_m2 != other.rider.drag_area_m2 and "rider.cda_m2" not in keys:
+        changes.append(("rider.drag_area_m2", base.rider.drag_area_m2, other.rider.drag_area_m2))
+    pa, pb = base.environment.air_pressure_pa, other.environment.air_pressure_pa
+    if pa != pb and "environment.pressure_pa" not in keys:
+        changes.append(("environment.air_pressure_pa", pa, pb))
+    return tuple(changes)
+
+
+def with_value(problem: Problem, key: str, value) -> Problem:
+    """``problem`` with one ``section.key`` replaced (checked by the section's dataclass)."""
+    section, _, name = key.partition(".")
+    if section not in SECTIONS:
+        raise ValueError(f"unknown section {section!r} in {key!r} (known: {', '.join(SECTIONS)})")
+    part = getattr(problem, section)
+    if name not in {f.name for f in dataclasses.fields(part)}:
+        raise ValueError(f"unknown key {key!r}")
+    return dataclasses.replace(problem, **{section: dataclasses.replace(part, **{name: value})})
+
+
+def _is_whole_number_field(key: str) -> bool:
+    section, _, name = key.partition(".")
+    cls = SECTIONS.get(section)
+    if cls is None:
+        return False
+    return any(f.name == name and f.type in (int, "int") for f in dataclasses.fields(cls))
+
+
+def _lap_ends(result: OptimalPacing) -> list[tuple[float, float]]:
+    """``(distance, time)`` at every whole lap, and at the finish if it is not one."""
+    ends = [(s.distance_m, s.time_s) for s in result.splits if s.lap]
+    finish = result.problem.event.distance_m
+    if not ends or ends[-1][0] < finish - 1e-9:
+        ends.append((finish, result.finish_time_s))
+    return ends
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Two optima, base and other, compared lap by lap. Differences are other minus base."""
+
+    base: OptimalPacing
+    other: OptimalPacing
+    base_label: str
+    other_label: str
+    changes: tuple[tuple[str, Any, Any], ...]
+    """``(section.key, base value, other value)`` for every input that differs."""
+    shared_optimizer: bool
+    """True if one optimiser solved both (the other warm-started from the base)."""
+    wall_s: float
+    """Wall time of the comparison [s]."""
+    notes: tuple[str, ...] = ()
+
+    @property
+    def finish_difference_s(self) -> float:
+        """Other's finish time minus base's [s] (negative: the other is faster)."""
+        return self.other.finish_time_s - self.base.finish_time_s
+
+    @property
+    def success(self) -> bool:
+        """True if both solves converged."""
+        return self.base.success and self.other.success
+
+    def lap_rows(self) -> list[dict[str, float]]:
+        """One row per lap: lap and cumulative times of both, and their differences.
+
+        Keys: ``lap``, ``distance_m``, ``base_lap_s``, ``other_lap_s``, ``difference_s``,
+        ``base_cumulative_s``, ``other_cumulative_s``, ``cumulative_difference_s``.
+        """
+        a, b = _lap_ends(self.base), _lap_ends(self.other)
+        if len(a) != len(b) or any(abs(x[0] - y[0]) > 1e-6 for x, y in zip(a, b, strict=True)):
+            raise ValueError(
+                "the two scenarios have different laps (event distance or lap length); "
+                "compare their finish times only"
+            )
+        rows, prev_a, prev_b = [], 0.0, 0.0
+        for number, ((d, ta), (_, tb)) in enumerate(zip(a, b, strict=True), start=1):
+            rows.append(
+                {
+                    "lap": number,
+                    "distance_m": d,
+                    "base_lap_s": ta - prev_a,
+                    "other_lap_s": tb - prev_b,
+                    "difference_s": (tb - prev_b) - (ta - prev_a),
+                    "base_cumulative_s": ta,
+                    "other_cumulative_s": tb,
+                    "cumulative_difference_s": tb - ta,
+                }
+            )
+            prev_a, prev_b = ta, tb
+        return rows
+
+    def same_laps(self) -> bool:
+        """True if both scenarios have the same lap marks (so :meth:`lap_rows` works)."""
+        try:
+            self.lap_rows()
+        except ValueError:
+            return False
+        return True
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary: both finish times and splits, the changes, the lap table."""
+        from pacing.io.results import jsonable
+
+        def side(result: OptimalPacing, label: str) -> dict[str, Any]:
+            return {
+                "label": label,
+                "problem": result.problem.name,
+                "finish_time_s": result.finish_time_s,
+                "splits": [{"distance_m": s.distance_m, "time_s": s.time_s} for s in result.splits],
+                "solver": {
+                    "status": result.solver.status,
+                    "success": result.solver.success,
+                    "iterations": result.solver.iterations,
+                    "solve_s": result.solver.solve_s,
+                },
+                "warnings": list(result.warnings),
+            }
+
+        return jsonable(
+            {
+                "base": side(self.base, self.base_label),
+                "other": side(self.other, self.other_label),
+                "changes": [{"key": key, "base": a, "other": b} for key, a, b in self.changes],
+                "finish_difference_s": self.finish_difference_s,
+                "laps": self.lap_rows() if self.same_laps() else [],
+                "shared_optimizer": self.shared_optimizer,
+                "wall_s": self.wall_s,
+                "notes": list(self.notes),
+            }
+        )
+
+
+def compare(
+    base: Problem,
+    other: Problem,
+    method: Collocation | None = None,
+    *,
+    base_label: str | None = None,
+    other_label: str | None = None,
+    optimizer: PacingOptimizer | None = None,
+) -> Comparison:
+    """Optimise two problems and compare them.
+
+    Parameters
+    ----------
+    base, other : Problem
+        The reference scenario and the changed one.
+    method : Collocation, optional
+        Discretisation (one for both, so that mesh effects cancel in the difference).
+    base_label, other_label : str, optional
+        Names for output (default: the problems' names).
+    optimizer : PacingOptimizer, optional
+        A built optimiser to reuse (it must suit ``base``).
+
+    Returns
+    -------
+    Comparison
+    """
+    started = time.perf_counter()
+    notes = []
+    if optimizer is None:
+        optimizer = PacingOptimizer(base, method)
+    base_result = optimizer.solve(base, warm_start=False)
+    try:
+        optimizer.check_compatible(other)
+        shared = True
+    except ValueError as exc:
+        shared = False
+        notes.append(f"a second optimiser was built for the other scenario: {exc}")
+    if shared:
+        other_result = optimizer.solve(other, warm_start=True)
+        if not other_result.success:
+            notes.append(
+                f"the warm-started solve failed ({other_result.solver.status}); solved again "
+                "from the initial guess"
+            )
+            other_result = optimizer.solve(other, warm_start=False)
+    else:
+        other_result = PacingOptimizer(other, method or optimizer.method).solve()
+    return Comparison(
+        base=base_result,
+        other=other_result,
+        base_label=base_label or base.name,
+        other_label=other_label or other.name,
+        changes=problem_changes(base, other),
+        shared_optimizer=shared,
+        wall_s=time.perf_counter() - started,
+        notes=tuple(notes),
+    )
+
+
+def first_order_difference(
+    comparison: Comparison,
+    *,
+    relative_step: float = 0.01,
+    optimizer: PacingOptimizer | None = None,
+) -> dict[str, Any]:
+    """First-order estimate of the finish-time difference from the base's gradient.
+
+    For every numeric change ``p -> p + dp``, the derivative ``dT/dp`` of the optimum's
+    finish time at the base is found by central differences (step ``relative_step`` times
+    ``dp``, so the step is small against the change) and the estimate is the sum of
+    ``dT/dp dp``.
+
+    Parameters
+    ----------
+    comparison : Comparison
+        The comparison to estimate.
+    relative_step : float
+        Finite-difference step as a fraction of each change.
+    optimizer : PacingOptimizer, optional
+        An optimiser suited to the base (default: a new one).
+
+    Returns
+    -------
+    dict
+        ``estimate_s`` (the sum), ``terms`` (``{key: (dT/dp, dp, contribution)}``) and
+        ``exact_s`` (the comparison's difference).
+
+    Raises
+    ------
+    ValueError
+        If a change is not numeric, or the changed problems need another optimiser.
+    """
+    base = comparison.base.problem
+    optimizer = optimizer or PacingOptimizer(base)
+    optimizer.solve(base, warm_start=False)
+    terms = {}
+    for key, a, b in comparison.changes:
+        if key in ("rider.drag_area_m2", "environment.air_pressure_pa"):
+            continue  # derived; their sources are changes of their own
+        numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in (a, b))
+        if not numeric:
+            raise ValueError(f"{key} changes from {a!r} to {b!r}: not a number to differentiate")
+        if _is_whole_number_field(key):
+            raise ValueError(f"{key} is a whole number ({a} to {b}): no derivative")
+        dp = float(b) - float(a)
+        h = relative_step * dp
+        times = []
+        for value in (a - h, a + h):
+            problem = with_value(base, key, value)
+            optimizer.check_compatible(problem)
+            result = optimizer.solve(problem, warm_start=True)
+            if not result.success:
+                raise ValueError(f"the solve at {key} = {value:g} failed: {result.solver.status}")
+            times.append(result.finish_time_s)
+        derivative = (times[1] - times[0]) / (2 * h)
+        terms[key] = (derivative, dp, derivative * dp)
+    estimate = math.fsum(t[2] for t in terms.values())
+    return {"estimate_s": estimate, "terms": terms, "exact_s": comparison.finish_difference_s}
+
+
+def load_scenarios(
+    base: str | Path, other: str | Path | None = None, overrides: list[str] | None = None
+) -> tuple[Problem, Problem, str, str]:
+    """The two problems of ``pacing compare`` and their labels.
+
+    ``base`` and ``other`` are built-in names or TOML paths. The ``--set`` overrides apply to
+    the other scenario: to ``other`` if given, else to a copy of ``base``.
+
+    Returns
+    -------
+    base problem, other problem, base label, other label
+    """
+    from pacing.io.problems import load_problem
+
+    overrides = list(overrides or [])
+    base_problem = load_problem(base)
+    if other is None:
+        if not overrides:
+            raise ValueError(
+                "pacing compare needs OTHER.toml or at least one --set KEY=VALUE to compare against"
+            )
+        other_problem = load_problem(base, overrides)
+        other_label = f"{base_problem.name} with " + ", ".join(overrides)
+    else:
+        other_problem = load_problem(other, overrides)
+        other_label = other_problem.name + (f" with {', '.join(overrides)}" if overrides else "")
+    return base_problem, other_problem, base_problem.name, other_label

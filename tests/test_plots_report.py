@@ -1,0 +1,466 @@
+"""Figures, the HTML report, lap schedules, actual splits and scenario comparison."""
+
+import base64
+import csv
+import io
+import json
+import math
+from html.parser import HTMLParser
+from types import SimpleNamespace
+
+import matplotlib
+import numpy as np
+import pytest
+
+from pacing import plots, report
+from pacing.cli import main
+from pacing.compare import compare, first_order_difference, load_scenarios, problem_changes
+from pacing.optimize import PacingOptimizer
+from pacing.problem import Problem
+from pacing.simulate import simulate
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+LAP = 250.0
+HALF_LAPS = 32  # 4 km on a 250 m track
+
+
+@pytest.fixture(scope="module")
+def optimizer():
+    return PacingOptimizer(Problem())
+
+
+@pytest.fixture(scope="module")
+def optimum(optimizer):
+    result = optimizer.solve(warm_start=False)
+    assert result.success
+    return result
+
+
+@pytest.fixture(scope="module")
+def ride():
+    """The generic profile ridden by the simulator (a SimulationResult)."""
+    return simulate(Problem())
+
+
+@pytest.fixture(scope="module")
+def replay(optimum):
+    return report.replay_optimum(optimum)
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+class _Images(HTMLParser):
+    """Collects every src/href and every <img> of a page, and checks tags are balanced."""
+
+    VOID = frozenset({"meta", "img", "br", "hr", "link", "input"})
+
+    def __init__(self):
+        super().__init__()
+        self.images, self.links, self.tags, self.open, self.unbalanced = [], [], [], [], []
+
+    def handle_endtag(self, tag):
+        if self.open and self.open[-1] == tag:
+            self.open.pop()
+        else:
+            self.unbalanced.append(tag)
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        self.tags.append(tag)
+        if tag not in self.VOID:
+            self.open.append(tag)
+        if tag == "img":
+            self.images.append(attrs.get("src", ""))
+        for key in ("src", "href"):
+            if key in attrs and tag != "img":
+                self.links.append(attrs[key])
+
+
+def _decode_png(src: str) -> bytes:
+    prefix = "data:image/png;base64,"
+    assert src.startswith(prefix), src[:40]
+    data = base64.b64decode(src[len(prefix) :], validate=True)
+    assert data[:8] == PNG_SIGNATURE
+    return data
+
+
+# --------------------------------------------------------------------------------------------
+# Figures
+
+
+@pytest.mark.parametrize(
+    "draw",
+    [
+        plots.power_speed_figure,
+        plots.lean_w_prime_figure,
+        plots.ride_figure,
+        plots.simulation_figure,
+        plots.lap_figure,
+    ],
+)
+@pytest.mark.parametrize("which", ["optimum", "ride"])
+def test_ride_figures_have_units_on_every_axis(draw, which, request):
+    result = request.getfixturevalue(which)
+    fig = draw(result, Problem())
+    try:
+        assert isinstance(fig, matplotlib.figure.Figure)
+        axes = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+        for ax in axes:
+            assert "[" in ax.get_ylabel() and "]" in ax.get_ylabel(), ax.get_ylabel()
+        assert any("[m]" in ax.get_xlabel() for ax in axes)
+        png = report.figure_png(fig)
+        assert png[:8] == PNG_SIGNATURE
+    finally:
+        matplotlib.pyplot.close(fig)
+
+
+def test_simulation_result_needs_its_problem(ride):
+    with pytest.raises(ValueError, match="pass problem="):
+        plots.power_speed_figure(ride)
+
+
+def test_lap_average_says_which_laps(optimum, ride):
+    mean = plots.lap_average(optimum)
+    assert mean["label"] == "mean of laps 2-15" and mean["laps"] == list(range(2, 16))
+    one = plots.lap_average(ride, Problem(), lap=8)
+    assert one["label"] == "lap 8"
+    # The wheels take the outer line in the bends (eq. 11): never slower than the centre of
+    # mass, faster in the bend's middle, equal on the straights.
+    v = Problem().velodrome
+    for m in (mean, one):
+        assert np.all(m["speed_wheel_mps"] >= m["speed_com_mps"] - 1e-9)
+        bend = np.isclose(v.curvature(m["lap_distance_m"]), 1 / v.bend_radius_m)
+        assert bend.sum() > 100
+        assert np.mean(m["speed_wheel_mps"][bend] / m["speed_com_mps"][bend]) > 1.01
+    with pytest.raises(ValueError, match="lap must be a whole lap ridden, 1 to 16"):
+        plots.lap_average(optimum, lap=17)
+
+
+def test_predicted_times_exact_at_splits_and_between(optimum):
+    marks = np.array([s.distance_m for s in optimum.splits])
+    times = plots.predicted_times(optimum, marks)
+    assert np.array_equal(times, [s.time_s for s in optimum.splits])
+    # Between marks the interpolated time lies between its neighbours' times.
+    mid = plots.predicted_times(optimum, [187.5])[0]
+    assert times[0] < mid < times[1]
+    assert math.isnan(plots.predicted_times(optimum, [4100.0])[0])
+
+
+def _fake_report(values):
+    rows = tuple(
+        SimpleNamespace(
+            parameter=f"p{i}",
+            label=f"parameter {i}",
+            unit="kg",
+            value=1.0,
+            dT_dp=v,
+            step=1.0,
+            step_unit="kg",
+            seconds_per_step=v,
+        )
+        for i, v in enumerate(values)
+    )
+    return SimpleNamespace(
+        rows=rows, finish_time_s=250.0, method="optimum", wall_s=0.01, baseline_wall_s=1.0
+    )
+
+
+def test_sensitivity_figure_ranks_bars_by_size():
+    fig = plots.sensitivity_figure(_fake_report([0.2, -3.0, 1.0]), top=2)
+    try:
+        ax = fig.axes[0]
+        widths = [patch.get_width() for patch in ax.patches]
+        assert widths == [1.0, -3.0]  # largest at the top (last drawn)
+        labels = [t.get_text() for t in ax.get_yticklabels()]
+        assert labels[-1].startswith("parameter 1")
+        assert "[s]" in ax.get_xlabel()
+    finally:
+        matplotlib.pyplot.close(fig)
+    with pytest.raises(ValueError, match="no rows"):
+        plots.sensitivity_figure(_fake_report([]))
+
+
+# --------------------------------------------------------------------------------------------
+# Lap schedule
+
+
+def test_schedule_rows_and_csv_match_the_optimum(optimum):
+    rows = report.schedule_rows(optimum)
+    own = optimum.lap_schedule()
+    assert len(rows) == HALF_LAPS == len(own)
+    for mine, theirs in zip(rows, own, strict=True):
+        for key in ("distance_m", "half_lap_s", "cumulative_s"):
+            assert mine[key] == pytest.approx(theirs[key], abs=1e-12)
+    table = list(csv.DictReader(io.StringIO(report.schedule_csv(optimum))))
+    assert list(table[0]) == list(report.SCHEDULE_COLUMNS)
+    assert [float(r["distance_m"]) for r in table] == [125.0 * k for k in range(1, 33)]
+    assert float(table[-1]["cumulative_s"]) == pytest.approx(optimum.finish_time_s, abs=5e-4)
+    laps = [float(r["lap_s"]) for r in table if r["lap_s"]]
+    assert len(laps) == 16 and sum(laps) == pytest.approx(optimum.finish_time_s, abs=1e-2)
+    halves = [float(r["half_lap_s"]) for r in table]
+    assert sum(halves) == pytest.approx(optimum.finish_time_s, abs=2e-2)
+    assert table[-1]["cumulative"] == plots.clock(optimum.finish_time_s, 2)
+
+
+def test_schedule_from_a_simulation_needs_the_lap_length(ride):
+    with pytest.raises(ValueError, match="lap_length_m"):
+        report.schedule_rows(ride)
+    rows = report.schedule_rows(ride, LAP)
+    assert rows[-1]["cumulative_s"] == pytest.approx(ride.finish_time_s, abs=1e-9)
+
+
+def test_printable_schedule_page(optimum):
+    page = report.schedule_html(optimum)
+    assert "@media print" in page and "@page" in page
+    parser = _Images()
+    parser.feed(page)
+    assert parser.tags.count("tr") == HALF_LAPS + 1
+    assert not parser.open and not parser.unbalanced
+    assert not parser.links and not parser.images
+    assert plots.clock(optimum.finish_time_s, 2) in page
+
+
+def test_clock():
+    assert plots.clock(250.68111) == "4:10.681"
+    assert plots.clock(59.9999, 2) == "1:00.00"
+    assert plots.clock(None) == "-" and plots.clock(math.nan) == "-"
+
+
+# --------------------------------------------------------------------------------------------
+# Actual splits
+
+
+def test_parse_splits_accepts_seconds_and_clock_times():
+    text = "# ridden\ndistance_m,time_s\n250,21.5\n\n500 , 0:37.0\n1000,1:07.9\n"
+    got = report.parse_splits(text, "s.csv")
+    assert np.array_equal(got.distance_m, [250.0, 500.0, 1000.0])
+    assert got.time_s == pytest.approx([21.5, 37.0, 67.9])
+    assert got.source == "s.csv"
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("distance,time\n250,21\n", "s.csv, line 1: the header must name"),
+        ("distance_m,time_s\n250,abc\n", "s.csv, line 2: expected a distance"),
+        ("distance_m,time_s\n250,21\n250,30\n", "s.csv, line 3: distance and time must increase"),
+        ("distance_m,time_s\n250,21\n500,20\n", "s.csv, line 3: distance and time must increase"),
+        ("distance_m,time_s\n-5,21\n", "s.csv, line 2: distance and time must be > 0"),
+        ("distance_m,time_s\n250,1:75\n", "s.csv, line 2: expected a distance"),
+        ("distance_m,time_s\n", "s.csv: no split rows"),
+        ("", "s.csv: no header"),
+    ],
+)
+def test_bad_splits_are_one_line_errors(text, message):
+    with pytest.raises(ValueError, match=message) as info:
+        report.parse_splits(text, "s.csv")
+    assert "\n" not in str(info.value)
+
+
+def test_read_splits_names_a_missing_file(tmp_path):
+    with pytest.raises(ValueError, match=r"nope\.csv: no such file"):
+        report.read_splits(tmp_path / "nope.csv")
+
+
+def test_split_comparison_is_predicted_minus_ridden(optimum):
+    marks = np.array([250.0, 1000.0, 4000.0])
+    predicted = plots.predicted_times(optimum, marks)
+    actual = report.ActualSplits(marks, predicted + np.array([0.5, -0.2, 1.0]), "hand")
+    rows = report.split_comparison_rows(optimum, actual)
+    assert [r["difference_s"] for r in rows] == pytest.approx([-0.5, 0.2, -1.0])
+    assert [r["interval_difference_s"] for r in rows] == pytest.approx([-0.5, 0.7, -1.2])
+    fig = plots.splits_figure(optimum, actual)
+    try:
+        assert "ridden" in fig.axes[0].get_ylabel() and "[s]" in fig.axes[0].get_ylabel()
+    finally:
+        matplotlib.pyplot.close(fig)
+
+
+# --------------------------------------------------------------------------------------------
+# The report
+
+
+@pytest.fixture(scope="module")
+def written_report(tmp_path_factory):
+    """``pacing report --splits --sensitivity`` for the default problem, run once."""
+    out = tmp_path_factory.mktemp("report")
+    splits = out / "ridden.csv"
+    splits.write_text("distance_m,time_s\n250,21.9\n1000,68.0\n2000,129.4\n4000,253.1\n")
+    capture = io.StringIO()
+    import contextlib
+
+    with contextlib.redirect_stdout(capture):
+        status = main(
+            ["report", "--splits", str(splits), "--sensitivity", "--out", str(out / "site")]
+        )
+    return status, capture.getvalue(), out / "site"
+
+
+def test_report_page_embeds_every_figure_as_png(written_report):
+    status, _, site = written_report
+    assert status == 0
+    page = (site / "report.html").read_text(encoding="utf-8")
+    parser = _Images()
+    parser.feed(page)
+    pngs = sorted(p.name for p in site.glob("*.png"))
+    assert pngs == sorted(
+        f"{n}.png"
+        for n in ("power_speed", "lean_w_prime", "lap", "replay_check", "splits", "sensitivity")
+    )
+    assert not parser.open and not parser.unbalanced  # every element closed, in order
+    assert len(parser.images) == len(pngs)
+    embedded = {_decode_png(src) for src in parser.images}
+    assert embedded == {(site / name).read_bytes() for name in pngs}
+    # Self-contained: no scripts, style sheets or images from elsewhere.
+    assert "link" not in parser.tags and "script" not in parser.tags
+    assert all(not link.startswith(("http:", "https:", "//")) for link in parser.links)
+    assert "Replay finish" in page and "Predicted against ridden splits" in page
+    assert "What each parameter is worth" in page and "drag area CdA" in page
+    assert "doi:10.1177/1754337111433242" in page
+
+
+def test_report_csv_and_printable_schedule(written_report, optimum):
+    _, out, site = written_report
+    text = (site / "lap_schedule.csv").read_text(encoding="utf-8")
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert len(rows) == HALF_LAPS
+    assert [float(r["distance_m"]) for r in rows] == [125.0 * k for k in range(1, 33)]
+    cumulative = [float(r["cumulative_s"]) for r in rows]
+    assert cumulative == pytest.approx([s.time_s for s in optimum.splits], abs=5e-4)
+    assert "@media print" in (site / "lap_schedule.html").read_text(encoding="utf-8")
+    assert "replayed by the simulator" in out and "against 4 ridden splits" in out
+
+
+def test_replay_of_the_optimum_agrees(optimum, replay):
+    # Two integrations of one model (collocation in distance, RK4 in time) of one power
+    # profile: they agree to a few ms over four minutes (the profile is sampled within each
+    # collocation interval, so the rest is the two discretisations' error).
+    assert replay.finished
+    assert replay.finish_time_s == pytest.approx(optimum.finish_time_s, abs=0.02)
+    agreement = report._agreement(optimum, replay)
+    assert agreement["max_split_difference_s"] < 0.02
+
+
+def test_report_of_a_power_file(capsys, tmp_path, optimum):
+    # The optimum's power, resampled at 2 Hz, written as a power file and replayed.
+    t, p = optimum.power_against_time()
+    grid = np.arange(0.0, 262.0, 0.5)
+    path = tmp_path / "ride.csv"
+    path.write_text(
+        "time_s,power_w\n"
+        + "".join(f"{a:g},{b:.1f}\n" for a, b in zip(grid, np.interp(grid, t, p), strict=True))
+    )
+    status, out, err = run(capsys, "report", "--power", str(path), "--out", str(tmp_path / "r"))
+    assert status == 0, err
+    assert out.startswith("Simulated ride: default")
+    pngs = {p.stem for p in (tmp_path / "r").glob("*.png")}
+    assert pngs == {"power_speed", "lean_w_prime", "lap"}
+    page = (tmp_path / "r" / "report.html").read_text(encoding="utf-8")
+    assert str(path) in page
+    # 2 Hz sampling of the start costs a little: the replay lands within 0.5 s of the optimum.
+    finish = float(out.split("(")[1].split(" s)")[0])
+    assert finish == pytest.approx(optimum.finish_time_s, abs=0.5)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["report", "--out", "{tmp}/x", "--splits", "{tmp}/none.csv"], "none.csv: no such file"),
+        (["report", "--out", "{tmp}/x", "--set", "rider.cda=1"], "unknown key 'rider.cda'"),
+        (["compare", "default"], "needs OTHER.toml or at least one --set"),
+        (["compare", "default", "nowhere.toml"], "nowhere.toml: no such file"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(capsys, tmp_path, argv, message):
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    status, _, err = run(capsys, *argv)
+    assert status == 2
+    assert message in err and err.count("\n") == 1
+
+
+def test_write_report_into_a_file_is_an_error(tmp_path, optimum):
+    rendered = report.Report("t", "<html></html>", {}, "", "")
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(ValueError, match="cannot write the report"):
+        report.write_report(rendered, blocker / "out")
+
+
+# --------------------------------------------------------------------------------------------
+# Scenario comparison
+
+
+@pytest.fixture(scope="module")
+def cda_comparison(optimizer):
+    base, other, base_label, other_label = load_scenarios("default", None, ["rider.cda_m2=0.18"])
+    return compare(base, other, base_label=base_label, other_label=other_label, optimizer=optimizer)
+
+
+def test_compare_cda_saves_seconds(cda_comparison):
+    c = cda_comparison
+    assert c.success and c.shared_optimizer
+    assert c.changes == (("rider.cda_m2", 0.19, 0.18),)
+    # At constant power a drag-dominated ride's time scales as CdA^(1/3): 0.18 instead of
+    # 0.19 would save T (1 - (18/19)^(1/3)) = 4.5 s over 250.7 s. Rolling resistance and
+    # the start (neither helped by CdA) take a share, so the saving is less, but not much.
+    bound = c.base.finish_time_s * (1 - (0.18 / 0.19) ** (1 / 3))
+    assert -bound < c.finish_difference_s < -0.8 * bound
+    rows = c.lap_rows()
+    assert len(rows) == 16
+    assert sum(r["difference_s"] for r in rows) == pytest.approx(c.finish_difference_s)
+    assert rows[-1]["cumulative_difference_s"] == pytest.approx(c.finish_difference_s)
+    assert all(r["difference_s"] < 0 for r in rows)  # faster on every lap
+
+
+def test_compare_agrees_with_first_order_estimate(cda_comparison, optimizer):
+    estimate = first_order_difference(cda_comparison, optimizer=optimizer)
+    # T(CdA) is concave like CdA^(1/3): a tangent at 0.19 misses the 0.01 change by about
+    # (1/2)(2/3)(0.01/0.19) = 1.8 %, so a few % is the tolerance.
+    assert estimate["estimate_s"] == pytest.approx(cda_comparison.finish_difference_s, rel=0.03)
+    # A concave function lies below its tangent: the exact saving exceeds the estimate.
+    assert cda_comparison.finish_difference_s < estimate["estimate_s"] < 0
+
+
+def test_compare_agrees_with_sensitivity_module(cda_comparison, optimizer):
+    pytest.importorskip("pacing.sensitivity")
+    from pacing.sensitivity import optimum_sensitivities
+
+    row = optimum_sensitivities(Problem(), optimizer).row("cda_m2")
+    first_order = row.dT_dp * (0.18 - 0.19)
+    assert first_order == pytest.approx(cda_comparison.finish_difference_s, rel=0.03)
+
+
+def test_compare_cli_prints_and_writes_json(capsys, tmp_path):
+    out_json = tmp_path / "c.json"
+    status, out, err = run(
+        capsys,
+        "compare",
+        "default",
+        "--set",
+        "rider.cda_m2=0.18",
+        "--json",
+        str(out_json),
+        "--plot",
+        str(tmp_path / "c.png"),
+    )
+    assert status == 0, err
+    assert "rider.cda_m2: 0.19 -> 0.18" in out and "warm-started" in out
+    assert "finish: base 4:" in out and "faster" in out
+    doc = json.loads(out_json.read_text())
+    assert -5 < doc["finish_difference_s"] < -3
+    assert len(doc["laps"]) == 16 and doc["shared_optimizer"] is True
+    assert doc["other"]["finish_time_s"] - doc["base"]["finish_time_s"] == pytest.approx(
+        doc["finish_difference_s"]
+    )
+    assert (tmp_path / "c.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_problem_changes_lists_derived_quantities():
+    base, other, _, _ = load_scenarios("default", None, ["environment.altitude_m=1000"])
+    keys = [key for key, _, _ in problem_changes(base, other)]
+    assert "environment.altitude_m" in keys and "environment.air_pressure_pa" in keys
+    assert problem_changes(base, base) == ()
