@@ -44,6 +44,7 @@ from pacing.model import (
     parameter_vector,
 )
 from pacing.problem import Problem
+from pacing.simulate import Split
 
 EXPAND = False
 """Keep the NLP as an MX graph of mapped SX interval functions: 10x faster to build than
@@ -65,18 +66,21 @@ WARM_START_OPTIONS = {
 DENSE_POINTS = 8
 """Points per interval of :attr:`OptimalPacing.dense`."""
 
+SERIES_KEYS = (
+    "distance_m",
+    "time_s",
+    "power_w",
+    "speed_com_mps",
+    "speed_wheel_mps",
+    "lean_deg",
+    "w_prime_balance_j",
+    "cadence_rpm",
+    "power_limit_w",
+)
+"""Series written by :meth:`OptimalPacing.to_dict` and ``pacing optimize --csv``."""
+
 W_SCALE = 1000.0
 """W' balance is carried in kJ inside the NLP, so all states are of order 1-100."""
-
-
-@dataclass(frozen=True)
-class Split:
-    """Time at a distance mark of the race."""
-
-    distance_m: float
-    time_s: float
-    lap: bool
-    """True at whole laps, False at half laps."""
 
 
 @dataclass(frozen=True)
@@ -157,17 +161,6 @@ class OptimalPacing:
 
     def to_dict(self) -> dict:
         """JSON-ready summary: finish time, lap splits, series and solver status."""
-        keys = (
-            "distance_m",
-            "time_s",
-            "power_w",
-            "speed_com_mps",
-            "speed_wheel_mps",
-            "lean_deg",
-            "w_prime_balance_j",
-            "cadence_rpm",
-            "power_limit_w",
-        )
         return {
             "problem": self.problem.name,
             "finish_time_s": self.finish_time_s,
@@ -178,7 +171,7 @@ class OptimalPacing:
                 {"distance_m": s.distance_m, "time_s": s.time_s} for s in self.splits
             ],
             "schedule": self.lap_schedule(),
-            "series": {k: [float(v) for v in self.series[k]] for k in keys},
+            "series": {k: self.series[k].tolist() for k in SERIES_KEYS},
             "solver": {
                 "status": self.solver.status,
                 "success": self.solver.success,

@@ -14,7 +14,7 @@ def run(args) -> int:
     """Find the fastest pacing for a problem and print the plan a coach can ride to."""
     from pacing.io.problems import load_problem
     from pacing.io.results import write_json, write_series_csv
-    from pacing.optimize import Collocation, PacingOptimizer
+    from pacing.optimize import SERIES_KEYS, Collocation, PacingOptimizer
 
     problem = load_problem(args.problem, args.overrides)
     settings = {
@@ -76,18 +76,7 @@ def run(args) -> int:
     if args.json:
         print(f"  wrote {write_json(args.json, result.to_dict())}")
     if args.csv:
-        keys = (
-            "time_s",
-            "distance_m",
-            "power_w",
-            "speed_com_mps",
-            "speed_wheel_mps",
-            "lean_deg",
-            "w_prime_balance_j",
-            "cadence_rpm",
-            "power_limit_w",
-        )
-        print(f"  wrote {write_series_csv(args.csv, {k: s[k] for k in keys})}")
+        print(f"  wrote {write_series_csv(args.csv, {k: s[k] for k in SERIES_KEYS})}")
     if args.plot:
         from pacing import plots
 
