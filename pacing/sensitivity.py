@@ -61,6 +61,7 @@ from pacing.simulate import (
     CHUNK_S,
     JIT_OPTIONS,
     RECORD_NAMES,
+    power_source,
     record_function,
     rollout_function,
     simulate,
@@ -457,18 +458,6 @@ def _compiled(sweep: ca.Function, dt: float, steps: int) -> ca.Function:
     return compiled
 
 
-def _power_at(problem: Problem, power: PowerProfile | None):
-    """The commanded power against time, as :func:`pacing.simulate.simulate` samples it."""
-    if power is None:
-        return problem.profile.power_at
-    if not isinstance(power, PowerProfile):
-        raise ValueError(
-            f"power must be a PowerProfile or None (the problem's generic profile), got "
-            f"{type(power).__name__}"
-        )
-    return power.power_at
-
-
 def _states_of(result, dt: float) -> np.ndarray | None:
     """States ``[s, v]`` at the steps ``t_0 .. t_k`` of a finished simulation, or None.
 
@@ -597,7 +586,11 @@ def _warn_if_on_limit(result) -> None:
 
 
 def simulation_sensitivities(
-    problem: Problem, power: PowerProfile | None = None, *, dt: float | None = None
+    problem: Problem,
+    power: PowerProfile | None = None,
+    *,
+    dt: float | None = None,
+    continue_with_generic: bool = False,
 ) -> SensitivityReport:
     """Sensitivities of a replayed power profile's finish time (the same watts ridden again).
 
@@ -610,6 +603,9 @@ def simulation_sensitivities(
         must reach the finish.
     dt : float, optional
         RK4 step [s]; None uses :func:`pacing.simulate.simulate`'s default.
+    continue_with_generic : bool
+        Ride on with the problem's generic profile after a file ends, as in
+        :func:`pacing.simulate.simulate`.
 
     Returns
     -------
@@ -633,8 +629,8 @@ def simulation_sensitivities(
         pedalling limit for more than :data:`ON_LIMIT_WARN_S` (as a replayed optimum does in
         its start): the finish time has a kink there and some derivatives are one-sided.
     """
-    power_at = _power_at(problem, power)
-    result = simulate(problem, power, dt=dt)
+    power_at = power_source(problem, power, continue_with_generic).power_at
+    result = simulate(problem, power, dt=dt, continue_with_generic=continue_with_generic)
     dt = result.dt_s
     if not result.finished:
         raise ValueError(

@@ -68,6 +68,7 @@ from pacing.problem import GenericProfile, Problem
 
 __all__ = [
     "CHUNK_S",
+    "JIT_OPTIONS",
     "PAPER_DT_S",
     "PAPER_PRIMING_SPEED_MPS",
     "RECORD_NAMES",
@@ -75,10 +76,12 @@ __all__ = [
     "SERIES_NAMES",
     "Integrator",
     "Lap",
+    "PowerSource",
     "SimulationResult",
     "SlipInterval",
     "Split",
     "WPrimeMinimum",
+    "power_source",
     "record_function",
     "rollout_function",
     "simulate",
@@ -544,21 +547,29 @@ def _check_dt(dt) -> float:
 
 
 @dataclass(frozen=True)
-class _Source:
+class PowerSource:
+    """The power a simulation rides: commanded power against time, and where it ends."""
+
     power_at: Callable[[np.ndarray], np.ndarray]
     stop_s: float  # end of the power (inf if it never ends)
     label: str
     notes: tuple[str, ...]
 
 
-def _power_source(problem: Problem, power, continue_with_generic: bool) -> _Source:
+def power_source(problem: Problem, power, continue_with_generic: bool = False) -> PowerSource:
+    """What :func:`simulate` rides: a file's profile, the generic one, or the two joined.
+
+    Parameters are as for :func:`simulate`; a profile that is neither a
+    :class:`~pacing.io.power.PowerProfile`, a :class:`~pacing.problem.GenericProfile` nor None
+    is a ValueError.
+    """
     generic = problem.profile
     if power is None or isinstance(power, GenericProfile):
         own = power is None
         profile = generic if own else power
         label = "generic profile of the problem" if own else "generic profile"
         last_t, last_p = profile.time_s[-1], profile.power_w[-1]
-        return _Source(
+        return PowerSource(
             profile.power_at,
             math.inf,
             label,
@@ -579,7 +590,7 @@ def _power_source(problem: Problem, power, continue_with_generic: bool) -> _Sour
         *(f"{power.source}: {note}" for note in power.notes),
     )
     if not continue_with_generic:
-        return _Source(power.power_at, end, power.source, notes)
+        return PowerSource(power.power_at, end, power.source, notes)
 
     def continued(t):
         t = np.asarray(t, dtype=float)
@@ -591,7 +602,7 @@ def _power_source(problem: Problem, power, continue_with_generic: bool) -> _Sour
         f"race time (P(t) = generic(t) for t > {end:g} s; {after:g} W at the join"
         + (", its held steady value)" if end >= generic.time_s[-1] else ")"),
     )
-    return _Source(continued, math.inf, f"{power.source} + generic profile", notes)
+    return PowerSource(continued, math.inf, f"{power.source} + generic profile", notes)
 
 
 # --------------------------------------------------------------------------------------------
@@ -863,7 +874,7 @@ def simulate(
     if not isinstance(tau_model, TauModel):
         raise ValueError(f"tau_model must be a TauModel, got {tau_model!r}")
     dt = _check_dt((PAPER_DT_S if paper else RK4_DT_S) if dt is None else dt)
-    source = _power_source(problem, power, continue_with_generic)
+    source = power_source(problem, power, continue_with_generic)
     distance = problem.event.distance_m
     stop_s = min(source.stop_s, _time_limit_s(distance))
     if paper:

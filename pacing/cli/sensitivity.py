@@ -18,7 +18,9 @@ def run(args) -> int:
     if args.power:
         from pacing.io.power import read_power_file
 
-        report = simulation_sensitivities(problem, read_power_file(args.power))
+        report = simulation_sensitivities(
+            problem, read_power_file(args.power), continue_with_generic=args.continue_generic
+        )
     else:
         try:
             report = optimum_sensitivities(problem)
@@ -51,6 +53,11 @@ def register(sub) -> None:
         "--power",
         metavar="FILE",
         help="power file (FIT or CSV) to replay; default: the optimum, re-paced for each change",
+    )
+    p.add_argument(
+        "--continue-generic",
+        action="store_true",
+        help="with --power: if the file ends early, ride on with the generic profile",
     )
     p.add_argument("--json", metavar="OUT", help="write the ranked sensitivities as JSON")
     p.add_argument("--plot", metavar="OUT.png", help="draw the ranking as a bar chart")
