@@ -78,8 +78,32 @@ class Collocation:
             raise ValueError(
                 f"collocation.start_intervals must be in [2, 200], got {self.start_intervals!r}"
             )
-        if self.smoothing < 0:
-            raise ValueError(f"collocation.smoothing must be >= 0, got {self.smoothing!r}")
+        for name, low, high in (
+            ("smoothing", 0.0, 1.0),
+            ("tolerance", 1e-14, 1e-2),
+            ("first_lap_refinement", 1.0, 20.0),
+        ):
+            value = getattr(self, name)
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if not number or not math.isfinite(value) or not low <= value <= high:
+                raise ValueError(
+                    f"collocation.{name} must be in [{low:g}, {high:g}], got {value!r}"
+                )
+        bad_iterations = not isinstance(self.max_iterations, int) or isinstance(
+            self.max_iterations, bool
+        )
+        if bad_iterations or not 1 <= self.max_iterations <= 100000:
+            raise ValueError(
+                f"collocation.max_iterations must be in [1, 100000], got {self.max_iterations!r}"
+            )
+        start = self.start_phase_m
+        if start is not None and (
+            not isinstance(start, int | float)
+            or isinstance(start, bool)
+            or not math.isfinite(start)
+            or start <= 0
+        ):
+            raise ValueError(f"collocation.start_phase_m must be a length > 0 m, got {start!r}")
 
 
 def lagrange_basis(nodes: np.ndarray, at: np.ndarray) -> np.ndarray:

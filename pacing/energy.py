@@ -224,7 +224,9 @@ def w_prime_balance_integral(
     ``W'bal(t) = W'0 - int_0^t W'exp(u) exp(-(t - u)/tau) du`` with ``W'exp = max(P - CP, 0)``:
     every joule spent above CP is recovered exponentially with time constant tau, at all
     times (also while the rider is above CP). tau comes from D_CP, CP minus the mean power
-    of the time spent below CP over the whole profile, through ``tau_model`` (see
+    of the time spent below CP once W' has been drawn on (the recovery intervals; time below
+    CP with W' still full, such as a torque-limited standing start, is left out), through
+    ``tau_model`` (see
     :func:`w_prime_recovery_tau`), unless ``tau_s`` is given.
 
     Power is held constant over each sample interval ``[t_i, t_{i+1})``; the convolution is
@@ -269,7 +271,12 @@ def w_prime_balance_integral(
     if not isinstance(tau_model, TauModel):
         raise ValueError(f"{func}: tau_model must be a TauModel, got {tau_model!r}")
     held = power_w[:-1]
-    below = held < cp
+    excess = np.maximum(held - cp, 0.0)
+    # Recovery intervals: below CP once some W' has been drawn on. Time below CP with W'
+    # still full (a torque-limited standing start, a warm-up) recovers nothing and says
+    # nothing about the rider's recovery, so it does not count towards D_CP.
+    drawn = np.concatenate([[0.0], np.cumsum(excess * step)[:-1]]) > 0
+    below = (held < cp) & drawn
     d_cp = None
     if tau_s is not None:
         tau = float(tau_s)
@@ -285,14 +292,14 @@ def w_prime_balance_integral(
         tau = w_prime_recovery_tau(d_cp, tau_model)
         if not below.any():
             warnings.warn(
-                f"{func}: power is never below CP = {cp:g} W, so D_CP is undefined; "
+                f"{func}: power is never below CP = {cp:g} W once W' is drawn on, so D_CP "
+                f"is undefined; "
                 f"using D_CP = 0 W (tau = {tau:g} s, {tau_model.value})",
                 RuntimeWarning,
                 stacklevel=2,
             )
         model = f"Skiba et al. 2012 integral (tau: {tau_model.value})"
 
-    excess = np.maximum(held - cp, 0.0)
     if math.isinf(tau):
         decay = np.ones_like(step)
         gain = excess * step

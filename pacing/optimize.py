@@ -104,9 +104,9 @@ class SolverStats:
 class OptimalPacing:
     """The optimal ride: finish time, splits, trajectories and solver statistics.
 
-    ``series`` holds every quantity from the gun to the line: the collocation polynomials
-    (states, and the pedal force through its collocation values) evaluated at
-    :data:`DENSE_POINTS` points per interval, then the model at those states. ``nodes`` holds
+    ``series`` holds every quantity from the gun to the line: the states' collocation
+    polynomials evaluated at :data:`DENSE_POINTS` points per interval, the pedal force
+    interpolated through its collocation values, then the model at those states. ``nodes`` holds
     the same at the knots and collocation points, where the NLP imposes its constraints.
     """
 
@@ -128,34 +128,69 @@ class OptimalPacing:
         return self.solver.success
 
     def lap_schedule(self) -> list[dict[str, float]]:
-        """Target times for a coach on the line: each half lap, its time and the cumulative.
+        """Target times for a coach on the line, each half lap, with its mean power and speed.
 
-        Returns rows ``{"distance_m", "lap", "half_lap_s", "lap_s", "cumulative_s"}``; ``lap_s``
-        is the time of the lap ending there (only on whole laps, else NaN).
+        Returns rows ``{"distance_m", "lap", "half_lap_s", "lap_s", "cumulative_s",
+        "mean_power_w", "mean_speed_kmh"}``; ``lap_s`` is the time of the lap ending there
+        (only on whole laps, else NaN); the means are over the half lap (power by time,
+        speed as distance over time).
         """
-        rows, previous_half, previous_lap = [], 0.0, 0.0
+        rows, previous_half, previous_lap, previous_d = [], 0.0, 0.0, 0.0
         lap_length = self.problem.velodrome.lap_length_m
+        t, p = self.series["time_s"], self.series["power_w"]
         for split in self.splits:
+            duration = split.time_s - previous_half
+            inside = (t >= previous_half - 1e-9) & (t <= split.time_s + 1e-9)
             row = {
                 "distance_m": split.distance_m,
                 "lap": split.distance_m / lap_length,
-                "half_lap_s": split.time_s - previous_half,
+                "half_lap_s": duration,
                 "lap_s": split.time_s - previous_lap if split.lap else math.nan,
                 "cumulative_s": split.time_s,
+                "mean_power_w": float(np.trapezoid(p[inside], t[inside]) / duration),
+                "mean_speed_kmh": (split.distance_m - previous_d) / duration * 3.6,
             }
-            previous_half = split.time_s
+            previous_half, previous_d = split.time_s, split.distance_m
             if split.lap:
                 previous_lap = split.time_s
             rows.append(row)
         return rows
 
+    def summary(self) -> dict[str, float | None]:
+        """Headline figures of the ride a coach asks for first.
+
+        ``mean_power_w`` (time mean), ``mean_speed_kmh``, the start's ``peak_power_w`` with
+        its ``peak_time_s`` and ``peak_cadence_rpm``, ``limit_binding_s`` (how long from the
+        gun power stays on the pedalling limit, to 0.1 %), ``w_prime_final_j`` and
+        ``w_prime_empty_from_m`` (where less than 1 % of W' is left; None if never).
+        """
+        s = self.series
+        t, p = s["time_s"], s["power_w"]
+        peak = int(np.argmax(p))
+        # On the limit: judged where the NLP imposes it, at the collocation points.
+        n = self.nodes
+        at_limit = n["power_w"] >= 0.999 * n["power_limit_w"]
+        at_limit[0] = True
+        off = np.flatnonzero(~at_limit)
+        w = s["w_prime_balance_j"]
+        empty = np.flatnonzero(w < 0.01 * self.problem.rider.w_prime_j)
+        return {
+            "mean_power_w": float(np.trapezoid(p, t) / self.finish_time_s),
+            "mean_speed_kmh": self.problem.event.distance_m / self.finish_time_s * 3.6,
+            "peak_power_w": float(p[peak]),
+            "peak_time_s": float(t[peak]),
+            "peak_cadence_rpm": float(s["cadence_rpm"][peak]),
+            "limit_binding_s": float(n["time_s"][off[0]] if off.size else t[-1]),
+            "w_prime_final_j": float(w[-1]),
+            "w_prime_empty_from_m": float(s["distance_m"][empty[0]]) if empty.size else None,
+        }
+
     def power_against_time(self) -> tuple[np.ndarray, np.ndarray]:
         """Optimal power [W] against time [s], densely sampled, for replay in a simulator.
 
-        Within each interval the states are the collocation polynomials and the pedal force
-        the polynomial through its collocation values, sampled at :data:`DENSE_POINTS` points
-        per interval: a faithful rendering of the solution, not a straight line between
-        collocation points.
+        Within each interval the states are the collocation polynomials, sampled at
+        :data:`DENSE_POINTS` points per interval, and the pedal force is the polynomial
+        through its collocation values and the previous interval's last one.
         """
         return self.series["time_s"], self.series["power_w"]
 
@@ -164,6 +199,7 @@ class OptimalPacing:
         return {
             "problem": self.problem.name,
             "finish_time_s": self.finish_time_s,
+            "summary": self.summary(),
             "splits": [
                 {"distance_m": s.distance_m, "time_s": s.time_s} for s in self.splits if s.lap
             ],
@@ -562,18 +598,21 @@ class PacingOptimizer:
         d, tau = self.method.degree, self._tau
         fine = np.linspace(0.0, 1.0, DENSE_POINTS + 1)[:-1]
         state_basis = lagrange_basis(tau, fine)  # (d+1) x points
-        control_basis = lagrange_basis(tau[1:], fine)  # d x points
 
         def phase(x_knots, x_col, u, start, step):
             n = x_knots.shape[1] - 1
             out = []
+            previous = u[0, 0]
             for k in range(n):
                 pts = np.hstack([x_knots[:, k : k + 1], x_col[:, k * d : (k + 1) * d]])
-                states = pts @ state_basis
-                force = u[0, k * d : (k + 1) * d] @ control_basis
-                out.append((start[k] + step[k] * fine, states, force))
-            last = x_knots[:, -1:]
-            return out, last, u[0, -1]
+                # The pedal force exists at the collocation points only. Through them and the
+                # previous interval's last value at the interval's start, the polynomial
+                # interpolates on [0, 1] (never extrapolates): on Radau points the previous
+                # value is the force at this very point, the knot.
+                values = np.concatenate([[previous], u[0, k * d : (k + 1) * d]])
+                previous = values[-1]
+                out.append((start[k] + step[k] * fine, pts @ state_basis, values @ state_basis))
+            return out, x_knots[:, -1:], u[0, -1]
 
         pieces = []
         if self.standing:
@@ -594,13 +633,21 @@ class PacingOptimizer:
         )
         return time_s, dist, speed, w_kj * W_SCALE, force
 
-    def _quantities(self, time_s, dist, speed, wbal, force, pvec) -> dict[str, np.ndarray]:
-        """Every reported quantity along the ride, from the model at the given states."""
+    def _quantities(
+        self, time_s, dist, speed, wbal, force, pvec, *, clip=False
+    ) -> dict[str, np.ndarray]:
+        """Every reported quantity along the ride, from the model at the given states.
+
+        With ``clip`` the force is held to the pedalling limit, which the NLP imposes at the
+        collocation points only (between them an interpolated force can pass it by a few W).
+        """
         model = build_model()
         tracks = np.asarray(self.track.map(dist.size)(dist[None, :], pvec))
         xs = np.vstack([speed, wbal])
         _, vw, aux = model.dynamics.map(dist.size)(xs, force[None, :], tracks, pvec)
         aux = np.asarray(aux)
+        if clip:
+            force = np.minimum(force, aux[AUX_NAMES.index("force_limit_n")])
         out = {
             "distance_m": dist,
             "time_s": time_s,
@@ -661,7 +708,7 @@ class PacingOptimizer:
             wbal = np.concatenate([x1[2] * W_SCALE, wbal[1:]])
             force = np.concatenate([f1, force[1:]])
         nodes = self._quantities(time_s, dist, speed, wbal, force, pvec)
-        series = self._quantities(*self._dense(parts, knots), pvec)
+        series = self._quantities(*self._dense(parts, knots), pvec, clip=True)
         splits = tuple(
             Split(float(knots[i]), float(parts["X2"][0, i]), flag)
             for i, flag in zip(self.mesh.lap_marks, self.mesh.lap_flags, strict=True)

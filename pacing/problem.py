@@ -15,6 +15,12 @@ from pacing import atmosphere, physics
 from pacing.velodrome import Velodrome
 
 
+def _check_bool(section: str, name: str, value) -> None:
+    """Raise ValueError naming ``section.name`` unless ``value`` is true or false."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{section}.{name} must be true or false, got {value!r}")
+
+
 def _check_range(section: str, name: str, value, low: float, high: float, *, open_low=False):
     """Raise ValueError naming ``section.name`` unless ``low <= value <= high``."""
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
@@ -72,6 +78,7 @@ class Rider:
         _check_range("rider", "w_prime_j", self.w_prime_j, 1000.0, 100000.0)
         _check_range("rider", "peak_power_w", self.peak_power_w, 200.0, 3500.0)
         _check_range("rider", "optimal_cadence_rpm", self.optimal_cadence_rpm, 40.0, 200.0)
+        _check_bool("rider", "power_limit_falls_with_w_prime", self.power_limit_falls_with_w_prime)
         if self.peak_power_w <= self.cp_w:
             raise ValueError(
                 f"rider.peak_power_w ({self.peak_power_w:g} W) must exceed rider.cp_w "
@@ -192,6 +199,7 @@ class Event:
 
     def __post_init__(self):
         _check_range("event", "distance_m", self.distance_m, 50.0, 100000.0)
+        _check_bool("event", "standing_start", self.standing_start)
         if self.standing_start:
             if self.start_speed_mps != 0:
                 raise ValueError(

@@ -69,6 +69,7 @@ from pacing.simulate import (
 )
 
 __all__ = [
+    "GRADIENT_DT_S",
     "QUANTITIES",
     "Method",
     "Quantity",
@@ -77,6 +78,13 @@ __all__ = [
     "optimum_sensitivities",
     "simulation_sensitivities",
 ]
+
+
+GRADIENT_DT_S = 0.01
+"""RK4 step of the simulation that is differentiated [s]. Finer than the simulator's default
+(0.05 s, which is accurate to microseconds for the finish time itself): the discrete finish
+time has small kinks where a step crosses a region boundary, and at 0.05 s they put the
+geometry gradients 2 % off central finite differences, at 0.01 s 0.3 %."""
 
 
 class Method(enum.StrEnum):
@@ -589,7 +597,7 @@ def simulation_sensitivities(
     problem: Problem,
     power: PowerProfile | None = None,
     *,
-    dt: float | None = None,
+    dt: float = GRADIENT_DT_S,
     continue_with_generic: bool = False,
 ) -> SensitivityReport:
     """Sensitivities of a replayed power profile's finish time (the same watts ridden again).
@@ -601,8 +609,8 @@ def simulation_sensitivities(
     power : PowerProfile, optional
         Measured power against time; None rides the problem's generic profile. The profile
         must reach the finish.
-    dt : float, optional
-        RK4 step [s]; None uses :func:`pacing.simulate.simulate`'s default.
+    dt : float
+        RK4 step [s] of the differentiated simulation (:data:`GRADIENT_DT_S`).
     continue_with_generic : bool
         Ride on with the problem's generic profile after a file ends, as in
         :func:`pacing.simulate.simulate`.
@@ -631,7 +639,6 @@ def simulation_sensitivities(
     """
     power_at = power_source(problem, power, continue_with_generic).power_at
     result = simulate(problem, power, dt=dt, continue_with_generic=continue_with_generic)
-    dt = result.dt_s
     if not result.finished:
         raise ValueError(
             f"the ride ends after {result.distance_reached_m:,.1f} m of "

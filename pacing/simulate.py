@@ -920,7 +920,9 @@ def simulate(
         integral = energy.w_prime_balance_integral(
             t, applied, rider.cp_w, rider.w_prime_j, tau_model, tau_s=tau_s
         )
-    found.extend(str(w.message) for w in caught)
+    # The W' models' own caveats (e.g. an undefined D_CP for a ride that never recovers, as
+    # in most pursuits) describe the analysis, not the ride: they are notes, not warnings.
+    notes.extend(str(w.message) for w in caught)
     if tau_s is not None:
         notes.append(f"integral W' model: tau = {tau_s:g} s as given")
     elif integral.d_cp_w is not None:

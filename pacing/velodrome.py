@@ -165,7 +165,8 @@ class Velodrome:
             ("bend_banking_deg", self.bend_banking_deg, 0.0, 60.0),
         )
         for field_name, value, low, high in checks:
-            if not isinstance(value, int | float) or not low <= value <= high:
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if not number or not math.isfinite(value) or not low <= value <= high:
                 raise ValueError(
                     f"velodrome.{field_name} must be in [{low:g}, {high:g}], got {value!r}"
                 )

@@ -158,10 +158,12 @@ def test_integral_recursion_matches_brute_force_sum():
     p = rng.uniform(0.0, 900.0, n)
     result = w_prime_balance_integral(t, p, CP, W0)
 
-    # Independent D_CP and tau: time-weighted mean of the held power below CP.
+    # Independent D_CP and tau: time-weighted mean of the held power below CP over the
+    # intervals after the first one above CP (before it no W' has been drawn on).
     h = np.diff(t)
     held = p[:-1]
-    below = held < CP
+    first_above = int(np.argmax(held > CP))
+    below = (held < CP) & (np.arange(held.size) > first_above)
     d_cp = CP - (held[below] * h[below]).sum() / h[below].sum()
     tau = 546.0 * math.exp(-0.01 * d_cp) + 316.0
     assert result.tau_s == pytest.approx(tau, rel=1e-12)
@@ -320,3 +322,14 @@ def test_pedal_limits_symbolic(symbol):
 def test_pedal_limits_reject_bad_parameters(func, peak, c_opt, match):
     with pytest.raises(ValueError, match=f"{func.__name__}: {match}"):
         func(100.0, peak, c_opt)
+
+
+def test_integral_d_cp_leaves_out_time_below_cp_with_full_w_prime():
+    # A torque-limited start: 2 s at 100 W (below CP, W' still full), then 60 s at CP + 100,
+    # then 30 s at CP - 50. Only the last stretch is recovery: D_CP = 50 W, so
+    # tau = 546 e^(-0.5) + 316 = 331.16 + 316 = 647.16 s (Skiba et al. 2012).
+    t = np.array([0.0, 2.0, 62.0, 92.0])
+    p = np.array([100.0, CP + 100.0, CP - 50.0, CP - 50.0])
+    result = w_prime_balance_integral(t, p, CP, W0)
+    assert result.d_cp_w == pytest.approx(50.0, rel=1e-12)
+    assert result.tau_s == pytest.approx(546.0 * math.exp(-0.5) + 316.0, rel=1e-12)

@@ -169,6 +169,10 @@ def test_lap_schedule(default_result):
         ({"degree": 0}, "collocation.degree"),
         ({"scheme": "euler"}, "collocation.scheme must be 'radau' or 'legendre'"),
         ({"smoothing": -1.0}, "collocation.smoothing"),
+        ({"max_iterations": -1}, r"collocation.max_iterations must be in \[1, 100000\]"),
+        ({"tolerance": 0.0}, "collocation.tolerance"),
+        ({"first_lap_refinement": 0.5}, "collocation.first_lap_refinement"),
+        ({"start_phase_m": "10"}, "collocation.start_phase_m must be a length"),
     ],
 )
 def test_bad_collocation(kwargs, message):
@@ -192,11 +196,12 @@ def test_replayed_optimum_finishes_at_the_optimisers_time(default_result):
     profile = PowerProfile.from_points(np.append(t, t[-1] + 5), np.append(p, p[-1]), "optimum")
     replay = simulate(Problem(), profile, dt=0.005)
     assert replay.finished
-    assert abs(replay.finish_time_s - default_result.finish_time_s) < 0.05
+    # The issue asks for 0.05 s; measured 2 ms (two discretisations of one model), so 10 ms.
+    assert abs(replay.finish_time_s - default_result.finish_time_s) < 0.01
     assert replay.w_prime_minimum.balance_j >= -1.0
     for ours, theirs in zip(default_result.splits, replay.splits, strict=True):
         assert theirs.distance_m == pytest.approx(ours.distance_m)
-        assert abs(theirs.time_s - ours.time_s) < 0.05
+        assert abs(theirs.time_s - ours.time_s) < 0.01
 
 
 def test_even_pacing_after_the_start_is_slower(default_result):
@@ -219,4 +224,5 @@ def test_even_pacing_after_the_start_is_slower(default_result):
         low, high = (mid, high) if ride(mid).w_prime_minimum.balance_j > 0 else (low, mid)
     even = ride(low)
     assert even.finished
-    assert even.finish_time_s > default_result.finish_time_s + 0.1
+    # Measured: 0.61 s slower (README). Half a second leaves room for the bisection.
+    assert even.finish_time_s > default_result.finish_time_s + 0.5

@@ -340,9 +340,9 @@ def test_replay_of_the_optimum_agrees(optimum, replay):
     # profile: they agree to a few ms over four minutes (the profile is sampled within each
     # collocation interval, so the rest is the two discretisations' error).
     assert replay.finished
-    assert replay.finish_time_s == pytest.approx(optimum.finish_time_s, abs=0.02)
+    assert replay.finish_time_s == pytest.approx(optimum.finish_time_s, abs=0.01)
     agreement = report._agreement(optimum, replay)
-    assert agreement["max_split_difference_s"] < 0.02
+    assert agreement["max_split_difference_s"] < 0.01
 
 
 def test_report_of_a_power_file(capsys, tmp_path, optimum):

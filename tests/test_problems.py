@@ -68,7 +68,7 @@ def test_builtins_listed():
     assert "default" in builtin_problems()
     assert {"generic-250", "saint-quentin", "manchester"} <= set(builtin_velodromes())
     assert load_velodrome("saint-quentin").bend_radius_m == 22.5
-    assert "estimate" in load_velodrome("manchester").source or load_velodrome("manchester").source
+    assert "published" in load_velodrome("manchester").source
 
 
 def test_builtin_found_after_install_from_elsewhere(tmp_path):
@@ -137,7 +137,8 @@ def test_bad_files_name_the_key(tmp_path, edit, message):
     path = write(tmp_path, MINIMAL.replace(old, new, 1))
     with pytest.raises(ValueError, match=message) as info:
         load_problem(path)
-    assert str(path) in str(info.value) or "no built-in" in str(info.value)
+    if "no built-in" not in str(info.value):  # a missing preset names the preset instead
+        assert str(path) in str(info.value)
     assert "\n" not in str(info.value)
 
 
@@ -173,6 +174,8 @@ def test_overrides():
         ("ryder.cda_m2=0.2", "unknown section 'ryder'"),
         ("rider.cda_m2=2", r"rider.cda_m2 must be in \[0.05, 1\], got 2"),
         ("rider.cda_m2=fast", r"rider.cda_m2 must be in .* got 'fast'"),
+        ("rider.power_limit_falls_with_w_prime=False", "must be true or false, got 'False'"),
+        ("velodrome.straight_banking_deg=true", r"velodrome.straight_banking_deg must be in"),
     ],
 )
 def test_bad_overrides(item, message):
@@ -190,6 +193,8 @@ def test_bad_overrides(item, message):
         (Event, {"start_speed_mps": 5.0}, "must be 0 for a standing start"),
         (Event, {"standing_start": False}, r"event.start_speed_mps must be in \[1, 30\]"),
         (Event, {"distance_m": float("nan")}, "event.distance_m"),
+        (Event, {"standing_start": "no"}, r"event.standing_start must be true or false"),
+        (Rider, {"power_limit_falls_with_w_prime": "False"}, "must be true or false"),
     ],
 )
 def test_dataclass_checks(cls, kwargs, message):

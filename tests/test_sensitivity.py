@@ -38,6 +38,7 @@ from pacing.io.power import PowerProfile
 from pacing.optimize import Collocation, PacingOptimizer
 from pacing.problem import Environment, Problem, Rider
 from pacing.sensitivity import (
+    GRADIENT_DT_S,
     QUANTITIES,
     Sensitivity,
     SensitivityReport,
@@ -46,7 +47,7 @@ from pacing.sensitivity import (
 )
 from pacing.simulate import simulate
 
-DT = 0.01
+DT = GRADIENT_DT_S  # the default the user gets
 FD_STEP = 1e-2
 """Finite-difference step as a fraction of the practical step (see the module docstring)."""
 RELATIVE = 0.02
@@ -188,7 +189,7 @@ def test_replayed_optimum_agrees_with_the_envelope(optimizer, optimum_report):
     # The optimum's start follows the pedalling limit, which the replay sits on: warned.
     with pytest.warns(RuntimeWarning, match="rides on the pedalling limit"):
         report = simulation_sensitivities(Problem(), profile, dt=DT)
-    assert report.finish_time_s == pytest.approx(best.finish_time_s, abs=0.05)
+    assert report.finish_time_s == pytest.approx(best.finish_time_s, abs=0.01)
     for name in ("cda_m2", "temperature_c", "relative_humidity_pct", "altitude_m"):
         assert report.row(name).dT_dp == pytest.approx(optimum_report.row(name).dT_dp, rel=0.01)
     # Without re-pacing, CP is worth nothing.

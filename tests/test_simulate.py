@@ -115,8 +115,9 @@ def test_halving_dt_changes_the_4km_time_by_under_a_millisecond(default_ride):
 
 def test_paper_mode_matches_three_steps_by_hand():
     problem = Problem(profile=GenericProfile((0.0,), (500.0,)), event=Event(distance_m=200.0))
-    with pytest.warns(RuntimeWarning, match="never below CP"):
-        result = simulate(problem, paper=True)
+    result = simulate(problem, paper=True)
+    # Never below CP: the integral W' model's D_CP is undefined, noted (not warned).
+    assert any("never below CP" in note for note in result.notes)
     assert result.mode is Integrator.PAPER and result.dt_s == 0.05
     # By hand, Calculations 1-4 on the home straight (kappa = 0, so alpha = 90 deg, r_wh/r_m
     # = 1, F_N = m g, camber = banking 13 deg, C_S = 1.0936), constant P = 500 W, dt = 0.05,
@@ -319,8 +320,8 @@ def test_flying_start_and_bartram_tau():
     problem = dataclasses.replace(
         Problem(), event=Event(distance_m=1000.0, standing_start=False, start_speed_mps=15.0)
     )
-    with pytest.warns(RuntimeWarning, match="never below CP"):
-        result = simulate(problem, tau_model=TauModel.BARTRAM_2018)
+    result = simulate(problem, tau_model=TauModel.BARTRAM_2018)
+    assert any("never below CP" in note for note in result.notes)
     assert result.series["speed_com_mps"][0] == 15.0
     assert result.finished and result.finish_time_s < 70.0
     assert "Bartram" in result.w_prime_minimum_integral.model
@@ -402,8 +403,9 @@ def test_cli_profile_ending_early_exits_1(tmp_path, capsys):
     captured = capsys.readouterr()
     assert status == 0
     assert "paper procedure" in captured.out and "finish 4:" in captured.out
-    # the paper's procedure applies all the power from t = 0, so it is never below CP
-    assert "pacing: warning: w_prime_balance_integral: power is never below CP" in captured.err
+    # the paper's procedure applies all the power from t = 0, so it is never below CP: the
+    # integral model's tau falls back to D_CP = 0, which the summary shows
+    assert "tau 862 s" in captured.out and captured.err == ""
 
 
 def test_generic_profile_as_power_argument():

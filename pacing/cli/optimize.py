@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 import warnings
 
-import numpy as np
-
 from pacing.cli._common import CommandError, add_problem_options, clock, print_problem_header
 
 
@@ -36,36 +34,28 @@ def run(args) -> int:
         f"{'power':>8}{'speed':>8}"
     )
     print(f"  {'':>5}{'[m]':>10}{'[s]':>10}{'[s]':>9}{'[m:ss.s]':>12}{'[W]':>8}{'[km/h]':>8}")
-    previous_t, previous_d = 0.0, 0.0
     for row in result.lap_schedule():
-        t, dist = row["cumulative_s"], row["distance_m"]
-        inside = (s["time_s"] >= previous_t) & (s["time_s"] <= t)
-        energy = np.trapezoid(s["power_w"][inside], s["time_s"][inside])
-        mean_power = energy / (t - previous_t)
-        speed = (dist - previous_d) / (t - previous_t) * 3.6
         lap_text = f"{row['lap_s']:9.2f}" if not math.isnan(row["lap_s"]) else " " * 9
         print(
-            f"  {row['lap']:5.1f}{dist:10.0f}{row['half_lap_s']:10.2f}{lap_text}"
-            f"{clock(t, 1):>12}{mean_power:8.0f}{speed:8.1f}"
+            f"  {row['lap']:5.1f}{row['distance_m']:10.0f}{row['half_lap_s']:10.2f}{lap_text}"
+            f"{clock(row['cumulative_s'], 1):>12}{row['mean_power_w']:8.0f}"
+            f"{row['mean_speed_kmh']:8.1f}"
         )
-        previous_t, previous_d = t, dist
+    summary = result.summary()
     duration = result.finish_time_s
-    mean_power = np.trapezoid(s["power_w"], s["time_s"]) / duration
-    peak = int(np.argmax(s["power_w"]))
     print()
     print(
-        f"  finish {clock(duration)} ({duration:.3f} s), mean power {mean_power:.0f} W, "
-        f"mean speed {problem.event.distance_m / duration * 3.6:.2f} km/h"
+        f"  finish {clock(duration)} ({duration:.3f} s), mean power "
+        f"{summary['mean_power_w']:.0f} W, mean speed {summary['mean_speed_kmh']:.2f} km/h"
     )
     print(
-        f"  start: peak {s['power_w'][peak]:.0f} W at {s['time_s'][peak]:.1f} s "
-        f"({s['cadence_rpm'][peak]:.0f} rpm), pedalling limit binding for the first "
-        f"{_binding_time(s):.1f} s"
+        f"  start: peak {summary['peak_power_w']:.0f} W at {summary['peak_time_s']:.1f} s "
+        f"({summary['peak_cadence_rpm']:.0f} rpm), pedalling limit binding for the first "
+        f"{summary['limit_binding_s']:.1f} s"
     )
-    w = s["w_prime_balance_j"]
-    empty = np.flatnonzero(w < 0.01 * problem.rider.w_prime_j)
-    when = f"empty from {s['distance_m'][empty[0]]:.0f} m" if empty.size else "not emptied"
-    print(f"  W' balance at the line {w[-1]:.0f} J ({when})")
+    empty = summary["w_prime_empty_from_m"]
+    when = f"empty from {empty:.0f} m" if empty is not None else "not emptied"
+    print(f"  W' balance at the line {summary['w_prime_final_j']:.0f} J ({when})")
     sol = result.solver
     print(
         f"  solver: {sol.status}, {sol.iterations} iterations, build {sol.build_s:.2f} s, "
@@ -87,14 +77,6 @@ def run(args) -> int:
             + (" (last iterate written to the JSON file)" if args.json else "")
         )
     return 0
-
-
-def _binding_time(series) -> float:
-    """How long from the gun power stays at the pedalling limit [s]."""
-    at_limit = series["power_w"] >= 0.999 * series["power_limit_w"]
-    at_limit[0] = True
-    off = np.flatnonzero(~at_limit)
-    return float(series["time_s"][off[0]]) if off.size else float(series["time_s"][-1])
 
 
 def register(sub) -> None:

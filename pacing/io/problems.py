@@ -215,9 +215,20 @@ def load_problem(name_or_path: str | Path | None = None, overrides: list[str] | 
     """
     path = resolve(name_or_path or DEFAULT_PROBLEM)
     data = _read_toml(path)
-    if overrides:
-        data = apply_overrides(data, overrides, str(path))
-    return problem_from_dict(data, str(path), path.parent)
+    if not overrides:
+        return problem_from_dict(data, str(path), path.parent)
+    data = apply_overrides(data, overrides, str(path))
+    try:
+        return problem_from_dict(data, str(path), path.parent)
+    except ValueError as exc:
+        # Blame the override, not the file, when the bad value came from --set.
+        message = str(exc)
+        for item in overrides:
+            key = item.partition("=")[0].strip()
+            if key and key in message:
+                detail = message.removeprefix(f"{path}: ")
+                raise ValueError(f"--set {item}: {detail}") from None
+        raise
 
 
 __all__ = [
