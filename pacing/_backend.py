@@ -16,34 +16,26 @@ _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
 _NUMPY = SimpleNamespace(
     sin=np.sin,
     cos=np.cos,
-    tan=np.tan,
     atan=np.arctan,
-    atan2=np.arctan2,
     sqrt=np.sqrt,
     exp=np.exp,
     fabs=np.abs,
     fmin=np.minimum,
     fmax=np.maximum,
-    where=np.where,
     fmod=np.mod,
-    floor=np.floor,
     symbolic=False,
 )
 
 _CASADI = SimpleNamespace(
     sin=ca.sin,
     cos=ca.cos,
-    tan=ca.tan,
     atan=ca.atan,
-    atan2=ca.atan2,
     sqrt=ca.sqrt,
     exp=ca.exp,
     fabs=ca.fabs,
     fmin=ca.fmin,
     fmax=ca.fmax,
-    where=ca.if_else,
     fmod=ca.fmod,
-    floor=ca.floor,
     symbolic=True,
 )
 
@@ -56,10 +48,3 @@ def is_symbolic(*values: object) -> bool:
 def backend(*values: object) -> SimpleNamespace:
     """Return the math namespace (numpy or CasADi) suited to ``values``."""
     return _CASADI if is_symbolic(*values) else _NUMPY
-
-
-def asarray_if_numeric(value: object) -> object:
-    """Turn lists and scalars into float arrays; leave CasADi objects alone."""
-    if is_symbolic(value):
-        return value
-    return np.asarray(value, dtype=float)

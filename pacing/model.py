@@ -242,10 +242,6 @@ class Model:
     pedal_force: ca.Function
     track: ca.Function
 
-    def aux_index(self, name: str) -> int:
-        """Position of ``name`` in the ``aux`` output."""
-        return AUX_NAMES.index(name)
-
 
 @cache
 def build_model() -> Model:

@@ -25,6 +25,7 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.ticker import MultipleLocator
 
+from pacing.io.results import clock
 from pacing.velodrome import Velodrome
 
 KMH = 3.6
@@ -104,17 +105,6 @@ def save(fig, path: str | Path) -> Path:
 
 # --------------------------------------------------------------------------------------------
 # Helpers for ride figures
-
-
-def clock(seconds: float | None, decimals: int = 3) -> str:
-    """``m:ss.sss`` for a time in seconds (``"-"`` for None or NaN)."""
-    if seconds is None or not math.isfinite(seconds):
-        return "-"
-    scale = 10**decimals
-    total = round(seconds * scale)
-    minutes, rest = divmod(total, 60 * scale)
-    width = 3 + decimals if decimals else 2
-    return f"{minutes}:{rest / scale:0{width}.{decimals}f}"
 
 
 def _problem_of(result, problem):

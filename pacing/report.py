@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from pacing import __version__, plots
+from pacing.io.results import clock
 
 __all__ = [
     "REPORT_FILES",
@@ -279,7 +280,7 @@ def schedule_csv(result, lap_length_m: float | None = None) -> str:
                 _number(row["half_lap_s"], 3),
                 _number(row["lap_s"], 3),
                 _number(row["cumulative_s"], 3),
-                plots.clock(row["cumulative_s"], 2),
+                clock(row["cumulative_s"], 2),
                 _number(row["half_lap_speed_kmh"], 2),
             ]
         )
@@ -363,7 +364,7 @@ def _schedule_table(rows, css_class: str = "") -> str:
             f'<tr class="{"lap" if whole else "half"}">'
             f"<td>{_e(_lap_label(row['lap']))}</td><td>{row['distance_m']:g}</td>"
             f"<td>{_number(row['half_lap_s'], 2)}</td><td>{_number(row['lap_s'], 2)}</td>"
-            f'<td class="cum">{plots.clock(row["cumulative_s"], 2)}</td>'
+            f'<td class="cum">{clock(row["cumulative_s"], 2)}</td>'
             f"<td>{_number(row['half_lap_speed_kmh'], 1)}</td></tr>"
         )
     cls = f' class="{css_class}"' if css_class else ""
@@ -391,7 +392,7 @@ def schedule_html(result, problem=None, *, title: str | None = None) -> str:
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>{_e(title)}</title><style>{_SCHEDULE_CSS}</style></head><body>"
         f"<h1>{_e(title)}</h1>"
-        f'<p class="target">Target {plots.clock(finish, 2)}</p>'
+        f'<p class="target">Target {clock(finish, 2)}</p>'
         f'<p class="who">{_e(_describe(problem))}. Times from the {source}; the half-lap '
         "mark is the pursuit line on the back straight.</p>"
         f"{_schedule_table(rows)}"
@@ -558,7 +559,7 @@ def render_report(
         ),
         (
             "finish",
-            f"{plots.clock(finish)} ({finish:.3f} s)" if finish is not None else "not finished",
+            f"{clock(finish)} ({finish:.3f} s)" if finish is not None else "not finished",
         ),
         ("mean power", f"{_mean_power(result):.0f} W"),
     ]
@@ -618,8 +619,8 @@ def render_report(
             "<p>The optimal power against time was ridden through the forward simulator (time "
             "steps, RK4), an integration independent of the optimiser's collocation. "
             f'<span class="{"ok" if good else "warn"}">Replay finish '
-            f"{_e(plots.clock(agree['replay_s']))}, optimum "
-            f"{_e(plots.clock(agree['optimum_s']))}: {agree['difference_s'] * 1000:+.1f} ms; "
+            f"{_e(clock(agree['replay_s']))}, optimum "
+            f"{_e(clock(agree['optimum_s']))}: {agree['difference_s'] * 1000:+.1f} ms; "
             f"largest half-lap difference {agree['max_split_difference_s'] * 1000:.1f} ms."
             "</span></p>",
         ]
@@ -636,8 +637,8 @@ def render_report(
             "final_difference_s": final["difference_s"],
         }
         body = "".join(
-            f"<tr><td>{row['distance_m']:g}</td><td>{plots.clock(row['actual_s'], 2)}</td>"
-            f"<td>{plots.clock(row['predicted_s'], 2)}</td>"
+            f"<tr><td>{row['distance_m']:g}</td><td>{clock(row['actual_s'], 2)}</td>"
+            f"<td>{clock(row['predicted_s'], 2)}</td>"
             f"<td>{_number(row['difference_s'], 2)}</td>"
             f"<td>{_number(row['interval_difference_s'], 2)}</td></tr>"
             for row in rows

@@ -61,6 +61,7 @@ from pacing.simulate import (
     CHUNK_S,
     JIT_OPTIONS,
     RECORD_NAMES,
+    hermite,
     power_source,
     record_function,
     rollout_function,
@@ -354,17 +355,6 @@ def _rows(problem: Problem, gradient: np.ndarray) -> tuple[Sensitivity, ...]:
 # Through the simulation
 
 
-def _hermite(tau, h, y0, y1, m0, m1):
-    """Cubic Hermite interpolant on a step of length h at fraction tau (values, slopes m)."""
-    t2, t3 = tau * tau, tau * tau * tau
-    return (
-        (2 * t3 - 3 * t2 + 1) * y0
-        + (t3 - 2 * t2 + tau) * h * m0
-        + (-2 * t3 + 3 * t2) * y1
-        + (t3 - t2) * h * m1
-    )
-
-
 @cache
 def _crossing_function(dt: float) -> ca.Function:
     """``(tau, x_k, x_k1, P_k, P_k1, p) -> (H, dH/dtau, dH/dx_k, dH/dx_k1, dH/dp)``.
@@ -381,7 +371,7 @@ def _crossing_function(dt: float) -> ca.Function:
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     mk = record(xk, pk, p)[wheel]
     mk1 = record(xk1, pk1, p)[wheel]
-    h = _hermite(tau, dt, xk[0], xk1[0], mk, mk1)
+    h, _ = hermite(tau, dt, xk[0], xk1[0], mk, mk1)
     return ca.Function(
         "finish_crossing",
         [tau, xk, xk1, pk, pk1, p],

@@ -81,6 +81,7 @@ __all__ = [
     "SlipInterval",
     "Split",
     "WPrimeMinimum",
+    "hermite",
     "power_source",
     "record_function",
     "rollout_function",
@@ -738,8 +739,13 @@ def _paper_grid(problem, source, dt, stop_s) -> _Grid:
 # Crossings and the end of the ride
 
 
-def _hermite(tau, h, y0, y1, m0, m1):
-    """Cubic Hermite interpolant on [0, 1] and its derivative in tau."""
+def hermite(tau, h, y0, y1, m0, m1):
+    """Cubic Hermite interpolant over a step of length ``h`` at fraction ``tau``.
+
+    Values ``y0``, ``y1`` and slopes ``m0``, ``m1`` (per unit of the step's variable) at its
+    ends; returns the value and its derivative in ``tau``. Plain arithmetic, so it also
+    builds CasADi expressions.
+    """
     t2, t3 = tau * tau, tau * tau * tau
     value = (
         (2 * t3 - 3 * t2 + 1) * y0
@@ -773,7 +779,7 @@ def _crossings(grid: _Grid, targets) -> tuple[np.ndarray, np.ndarray]:
         scale = np.maximum(np.abs(targets), 1.0)
         # Newton's method kept inside a shrinking bracket (bisection when it leaves it).
         for _ in range(60):
-            value, slope = _hermite(tau, h, s0, s1, m0, m1)
+            value, slope = hermite(tau, h, s0, s1, m0, m1)
             f = value - targets
             if np.all(np.abs(f) <= 1e-13 * scale):
                 break
@@ -792,8 +798,8 @@ def _sample(grid: _Grid, k: int, tau: float, pv, source) -> dict[str, float]:
     t = grid.t[k] + tau * h
     if grid.hermite:
         vw, acc = grid.rec[_REC["v_wheel_mps"]], grid.rec[_REC["accel_mps2"]]
-        s, _ = _hermite(tau, h, grid.s[k], grid.s[k + 1], vw[k], vw[k + 1])
-        v, _ = _hermite(tau, h, grid.v[k], grid.v[k + 1], acc[k], acc[k + 1])
+        s, _ = hermite(tau, h, grid.s[k], grid.s[k + 1], vw[k], vw[k + 1])
+        v, _ = hermite(tau, h, grid.v[k], grid.v[k + 1], acc[k], acc[k + 1])
         v = max(float(v), 0.0)
         requested = float(source.power_at(t))
         rec = record_function()([s, v], requested, pv).full().ravel()

@@ -5,6 +5,18 @@ from __future__ import annotations
 import argparse
 import sys
 
+from pacing.io.results import clock
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_FAILED",
+    "CommandError",
+    "add_problem_options",
+    "clock",
+    "print_problem_header",
+    "show_warning",
+]
+
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
 
@@ -35,12 +47,6 @@ def add_problem_options(parser: argparse.ArgumentParser) -> None:
         default=[],
         help="override one problem value, e.g. --set rider.cda_m2=0.19 (repeatable)",
     )
-
-
-def clock(seconds: float, digits: int = 3) -> str:
-    """``m:ss.sss`` for a time in seconds (``digits`` decimals)."""
-    minutes, rest = divmod(round(seconds, digits), 60.0)
-    return f"{int(minutes)}:{rest:0{3 + digits}.{digits}f}"
 
 
 def print_problem_header(problem) -> None:

@@ -9,8 +9,8 @@ from pacing.cli._common import CommandError, add_problem_options
 
 def cmd_report(args) -> int:
     """Write an HTML report, its figures and the lap schedule into a directory."""
+    from pacing.cli._common import clock
     from pacing.io.problems import load_problem
-    from pacing.plots import clock
     from pacing.report import build_report, read_splits, write_report
 
     problem = load_problem(args.problem, args.overrides)
@@ -74,8 +74,8 @@ def _row(cells, widths) -> str:
 
 def cmd_compare(args) -> int:
     """Optimise two scenarios and print the difference in finish and lap times."""
+    from pacing.cli._common import clock
     from pacing.compare import compare, first_order_difference, load_scenarios
-    from pacing.plots import clock
 
     base, other, base_label, other_label = load_scenarios(args.base, args.other, args.overrides)
     result = compare(base, other, base_label=base_label, other_label=other_label)

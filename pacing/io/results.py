@@ -23,6 +23,7 @@ import numpy as np
 
 __all__ = [
     "check_series",
+    "clock",
     "jsonable",
     "result_document",
     "write_json",
@@ -169,3 +170,14 @@ def write_series_csv(
     except OSError as exc:
         raise ValueError(f"cannot write {path}: {exc.strerror or exc}") from None
     return path
+
+
+def clock(seconds: float | None, decimals: int = 3) -> str:
+    """``m:ss.sss`` for a time in seconds (``"-"`` for None or NaN)."""
+    if seconds is None or not math.isfinite(seconds):
+        return "-"
+    scale = 10**decimals
+    total = round(seconds * scale)
+    minutes, rest = divmod(total, 60 * scale)
+    width = 3 + decimals if decimals else 2
+    return f"{minutes}:{rest / scale:0{width}.{decimals}f}"
