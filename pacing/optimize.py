@@ -293,6 +293,9 @@ class PacingOptimizer:
         n2 = len(self.mesh.recipes) - 1
         n1 = m.start_intervals if standing else 0
         self.n1, self.n2 = n1, n2
+        # Start-phase intervals grow geometrically (last 4x the first): finest at the gun.
+        grading = np.geomspace(1.0, 4.0, n1) if n1 else np.zeros(0)
+        self._start_fractions = grading / grading.sum() if n1 else grading
         np_ = len(PARAMETER_NAMES)
         p = ca.MX.sym("p", np_)
         q = {name: p[i] for i, name in enumerate(PARAMETER_NAMES)}
@@ -389,9 +392,7 @@ class PacingOptimizer:
 
         # ---- start phase ---------------------------------------------------------------------
         if standing:
-            frac = np.geomspace(1.0, 4.0, n1)
-            frac = frac / frac.sum()
-            h1 = ca.reshape(t1 * ca.DM(frac), 1, n1)
+            h1 = ca.reshape(t1 * ca.DM(self._start_fractions), 1, n1)
             start_map = start_int.map(n1)
             res1, xend1, lim1 = start_map(
                 x1[:, :-1], xc1, u1, h1, ca.DM.zeros(2, d * n1), ca.repmat(p, 1, n1)
@@ -442,6 +443,10 @@ class PacingOptimizer:
         self._p_sym = p
         self._knots_fn = ca.Function("knots", [p], [knots])
         self.standing = standing
+
+    def _start_knots(self, duration: float) -> np.ndarray:
+        """Start-phase knot times [s] for a start phase lasting ``duration``."""
+        return np.concatenate([[0.0], np.cumsum(self._start_fractions)]) * duration
 
     # ----------------------------------------------------------------------------------------
     def _unpack(self, vector) -> dict[str, np.ndarray]:
@@ -500,9 +505,7 @@ class PacingOptimizer:
         if self.standing:
             a0 = 1.5
             t_start = math.sqrt(2 * self.start_m / a0)
-            frac = np.geomspace(1.0, 4.0, self.n1)
-            frac = frac / frac.sum()
-            tk = np.concatenate([[0.0], np.cumsum(frac)]) * t_start
+            tk = self._start_knots(t_start)
             tc = (tk[:-1, None] + np.diff(tk)[:, None] * tau[None, 1:]).ravel()
 
             def start_state(t):
@@ -616,9 +619,7 @@ class PacingOptimizer:
 
         pieces = []
         if self.standing:
-            t1 = float(parts["T1"][0, 0])
-            frac = np.geomspace(1.0, 4.0, self.n1)
-            tk = np.concatenate([[0.0], np.cumsum(frac / frac.sum())]) * t1
+            tk = self._start_knots(float(parts["T1"][0, 0]))
             chunks, _, _ = phase(parts["X1"], parts["XC1"], parts["U1"], tk[:-1], np.diff(tk))
             for times, states, force in chunks:
                 pieces.append((times, states[0], states[1], states[2], force))
@@ -696,9 +697,7 @@ class PacingOptimizer:
         x2, s2, f2 = ordered(parts["X2"], parts["XC2"], knots, s_col, parts["U2"])
         time_s, speed, wbal, dist, force = x2[0], x2[1], x2[2] * W_SCALE, s2, f2
         if self.standing:
-            t1 = float(parts["T1"][0, 0])
-            frac = np.geomspace(1.0, 4.0, self.n1)
-            tk = np.concatenate([[0.0], np.cumsum(frac / frac.sum())]) * t1
+            tk = self._start_knots(float(parts["T1"][0, 0]))
             tc = (tk[:-1, None] + np.diff(tk)[:, None] * tau[None, 1:]).ravel()
             x1, t1s, f1 = ordered(parts["X1"], parts["XC1"], tk, tc, parts["U1"])
             # The start's first control value applies from the gun; drop the duplicate link.

@@ -891,6 +891,11 @@ def simulate(
     end, finished = _end_of_ride(grid, distance, stop_s, problem, source)
     found = [] if finished else [_unfinished_message(end, source, distance, paper)]
     notes = list(source.notes)
+    if problem.rider.power_limit_falls_with_w_prime:
+        notes.append(
+            "rider.power_limit_falls_with_w_prime is an optimiser setting: a replay rides "
+            "the power it is given, clipped only by the fresh pedalling limit"
+        )
     n = end["k"] + 1  # grid points before the end sample
     t = np.append(grid.t[:n], end["t"])
     s = np.append(grid.s[:n], end["s"])

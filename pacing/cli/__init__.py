@@ -12,7 +12,7 @@ import sys
 import warnings
 
 from pacing import __version__
-from pacing.cli import optimize, report, sensitivity, simulate, track
+from pacing.cli import compare, optimize, report, sensitivity, simulate, track
 from pacing.cli._common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
@@ -22,7 +22,7 @@ from pacing.cli._common import (
     show_warning,
 )
 
-COMMANDS = (track, simulate, optimize, sensitivity, report)
+COMMANDS = (track, simulate, optimize, sensitivity, report, compare)
 """Sub-command modules, in the order ``pacing --help`` lists them."""
 
 

@@ -39,7 +39,7 @@ def run(args) -> int:
     print(f"  mode: {mode}")
     print(
         f"  air density {result.air_density_kg_m3:.4f} kg/m^3 ({env.temperature_c:g} degC, "
-        f"{env.air_pressure_pa:.0f} Pa, {env.relative_humidity_pct:g} % RH)"
+        f"{env.air_pressure_pa / 100:.1f} hPa, {env.relative_humidity_pct:g} % RH)"
     )
     print()
     print(
