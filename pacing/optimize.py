@@ -283,7 +283,6 @@ class PacingOptimizer:
     # ----------------------------------------------------------------------------------------
     def _build(self, problem: Problem) -> None:
         m = self.method
-        model = build_model()
         tau, cmat, dvec = collocation_matrices(m.degree, m.scheme)
         self._tau = tau
         d = m.degree
@@ -300,51 +299,7 @@ class PacingOptimizer:
         p = ca.MX.sym("p", np_)
         q = {name: p[i] for i, name in enumerate(PARAMETER_NAMES)}
 
-        # ---- interval functions (SX), mapped over intervals -------------------------------
-        xs = ca.SX.sym("x", 3)  # race phase: [t, v, w_kJ]; start phase: [s, v, w_kJ]
-        us = ca.SX.sym("u")
-        ks = ca.SX.sym("track", 2)
-        ps = ca.SX.sym("p", np_)
-        qs = {name: ps[i] for i, name in enumerate(PARAMETER_NAMES)}
-        w_j = xs[2] * W_SCALE
-        xdot, v_wheel, aux = model.dynamics(ca.vertcat(xs[1], w_j), us, ks, ps)
-        p_leg = aux[AUX_NAMES.index("power_limit_w")]
-        f_leg = aux[AUX_NAMES.index("force_limit_n")]
-        limits = [us - f_leg]
-        if self.fatigue:
-            frac = w_j / qs["w_prime_j"]
-            limits.append(us * xs[1] - (p_leg * frac + qs["cp_w"] * (1 - frac)))
-        limits = ca.vertcat(*limits)
-        rate_time = ca.vertcat(v_wheel, xdot[0], xdot[1] / W_SCALE)  # d[s, v, w]/dt
-        rate_dist = ca.vertcat(1 / v_wheel, xdot[0] / v_wheel, xdot[1] / W_SCALE / v_wheel)
-        f_time = ca.Function("f_time", [xs, us, ks, ps], [rate_time, limits])
-        f_dist = ca.Function("f_dist", [xs, us, ks, ps], [rate_dist, limits])
-        self._n_limits = limits.shape[0]
-
-        def interval_function(name, rate, with_track_from_state):
-            x0 = ca.SX.sym("x0", 3)
-            xc = ca.SX.sym("xc", 3, d)
-            u = ca.SX.sym("u", 1, d)
-            h = ca.SX.sym("h")
-            tr = ca.SX.sym("tr", 2, d)
-            pp = ca.SX.sym("p", np_)
-            pts = ca.horzcat(x0, xc)
-            residuals, lims = [], []
-            for r in range(1, d + 1):
-                slope = sum(cmat[j, r] * pts[:, j] for j in range(d + 1))
-                trk = self.track(pts[0, r], pp) if with_track_from_state else tr[:, r - 1]
-                rate_r, lim_r = rate(pts[:, r], u[r - 1], trk, pp)
-                residuals.append(slope - h * rate_r)
-                lims.append(lim_r)
-            x_end = sum(dvec[j] * pts[:, j] for j in range(d + 1))
-            return ca.Function(
-                name,
-                [x0, xc, u, h, tr, pp],
-                [ca.vertcat(*residuals), x_end, ca.vertcat(*lims)],
-            )
-
-        race_int = interval_function("race_interval", f_dist, False)
-        start_int = interval_function("start_interval", f_time, True)
+        race_int, start_int = self._interval_functions(tau, cmat, dvec)
 
         # ---- decision variables --------------------------------------------------------------
         blocks: list[tuple[str, ca.MX]] = []
@@ -440,9 +395,65 @@ class PacingOptimizer:
         self._warm_solver = ca.nlpsol("pacing_warm", "ipopt", nlp, warm)
         self.lbg = np.concatenate(lbg)
         self.ubg = np.concatenate(ubg)
-        self._p_sym = p
         self._knots_fn = ca.Function("knots", [p], [knots])
         self.standing = standing
+
+    def _interval_functions(self, tau, cmat, dvec) -> tuple[ca.Function, ca.Function]:
+        """Collocation residuals of one interval, race phase (in distance) and start (in time).
+
+        Each maps ``(x0, xc, u, h, track, p)`` (interval-start state, states and pedal force at
+        the collocation points, interval length, track at the points, parameters) to the
+        collocation residuals, the interval-end state and the pedalling-limit constraints.
+        The start phase reads the track from its distance state instead.
+        """
+        model = build_model()
+        d = self.method.degree
+        np_ = len(PARAMETER_NAMES)
+        xs = ca.SX.sym("x", 3)  # race phase: [t, v, w_kJ]; start phase: [s, v, w_kJ]
+        us = ca.SX.sym("u")
+        ks = ca.SX.sym("track", 2)
+        ps = ca.SX.sym("p", np_)
+        qs = {name: ps[i] for i, name in enumerate(PARAMETER_NAMES)}
+        w_j = xs[2] * W_SCALE
+        xdot, v_wheel, aux = model.dynamics(ca.vertcat(xs[1], w_j), us, ks, ps)
+        p_leg = aux[AUX_NAMES.index("power_limit_w")]
+        f_leg = aux[AUX_NAMES.index("force_limit_n")]
+        limits = [us - f_leg]
+        if self.fatigue:
+            frac = w_j / qs["w_prime_j"]
+            limits.append(us * xs[1] - (p_leg * frac + qs["cp_w"] * (1 - frac)))
+        limits = ca.vertcat(*limits)
+        rate_time = ca.vertcat(v_wheel, xdot[0], xdot[1] / W_SCALE)  # d[s, v, w]/dt
+        rate_dist = ca.vertcat(1 / v_wheel, xdot[0] / v_wheel, xdot[1] / W_SCALE / v_wheel)
+        f_time = ca.Function("f_time", [xs, us, ks, ps], [rate_time, limits])
+        f_dist = ca.Function("f_dist", [xs, us, ks, ps], [rate_dist, limits])
+
+        def interval_function(name, rate, with_track_from_state):
+            x0 = ca.SX.sym("x0", 3)
+            xc = ca.SX.sym("xc", 3, d)
+            u = ca.SX.sym("u", 1, d)
+            h = ca.SX.sym("h")
+            tr = ca.SX.sym("tr", 2, d)
+            pp = ca.SX.sym("p", np_)
+            pts = ca.horzcat(x0, xc)
+            residuals, lims = [], []
+            for r in range(1, d + 1):
+                slope = sum(cmat[j, r] * pts[:, j] for j in range(d + 1))
+                trk = self.track(pts[0, r], pp) if with_track_from_state else tr[:, r - 1]
+                rate_r, lim_r = rate(pts[:, r], u[r - 1], trk, pp)
+                residuals.append(slope - h * rate_r)
+                lims.append(lim_r)
+            x_end = sum(dvec[j] * pts[:, j] for j in range(d + 1))
+            return ca.Function(
+                name,
+                [x0, xc, u, h, tr, pp],
+                [ca.vertcat(*residuals), x_end, ca.vertcat(*lims)],
+            )
+
+        return (
+            interval_function("race_interval", f_dist, False),
+            interval_function("start_interval", f_time, True),
+        )
 
     def _start_knots(self, duration: float) -> np.ndarray:
         """Start-phase knot times [s] for a start phase lasting ``duration``."""
