@@ -564,6 +564,7 @@ def render_report(
         ("mean power", f"{_mean_power(result):.0f} W"),
     ]
     low = float(np.min(np.asarray(result.series["w_prime_balance_j"])))
+    low = 0.0 if abs(low) < 0.5 else low  # no "-0 J"
     facts.append(("lowest W' balance", f"{low:,.0f} J of {problem.rider.w_prime_j:,.0f} J"))
     if optimum:
         s = result.solver
