@@ -11,12 +11,12 @@ repeats in one process, after the first build.
 import importlib.util
 import platform
 import statistics
-import time
 import warnings
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from _timing import REPEATS, clock, once  # benchmarks/_timing.py
 
 from pacing import sensitivity as sens
 from pacing import simulate as sim
@@ -24,6 +24,7 @@ from pacing.io.power import PowerProfile
 from pacing.model import parameter_vector
 from pacing.optimize import Collocation, PacingOptimizer
 from pacing.problem import Problem
+from pacing.sensitivity import GRADIENT_DT_S
 
 # The finite differences move a Problem's fields as the tests do (tests/test_sensitivity.py).
 _TESTS = Path(__file__).resolve().parents[1] / "tests" / "test_sensitivity.py"
@@ -32,24 +33,7 @@ _tests = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_tests)
 FD_STEP, changed = _tests.FD_STEP, _tests.changed
 
-REPEATS = 21
-DT = 0.01
-
-
-def clock(func, repeats=REPEATS):
-    """Median and minimum wall time of ``func()`` [s]."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), min(times)
-
-
-def once(func):
-    start = time.perf_counter()
-    value = func()
-    return time.perf_counter() - start, value
+DT = GRADIENT_DT_S
 
 
 def ms(pair):

@@ -6,34 +6,15 @@ machine it ran on. Every figure is a wall-clock median over repeats in this proc
 
 import os
 import platform
-import statistics
-import time
 import warnings
 
 import numpy as np
+from _timing import clock, once  # benchmarks/_timing.py
 
 from pacing import simulate as sim
 from pacing.energy import w_prime_balance_differential, w_prime_balance_integral
 from pacing.model import build_model, parameter_vector
 from pacing.problem import Problem
-
-REPEATS = 21
-
-
-def clock(func, repeats=REPEATS):
-    """Median and minimum wall time of ``func()`` [s]."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), min(times)
-
-
-def once(func):
-    start = time.perf_counter()
-    value = func()
-    return time.perf_counter() - start, value
 
 
 def rollout_only(problem, dt, jit, seconds):
