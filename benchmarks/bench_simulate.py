@@ -66,7 +66,9 @@ def main():
 
     reference = sim.simulate(problem)
     finish = reference.finish_time_s
-    rows.append(("4 km finish, generic profile, RK4 dt = 0.01 s", f"{finish:.6f} s"))
+    rows.append(
+        (f"4 km finish, generic profile, RK4 dt = {sim.RK4_DT_S:g} s (default)", f"{finish:.6f} s")
+    )
 
     for jit in (True, False):
         name, n, (med, low), (med_b, low_b) = rollout_only(problem, 0.01, jit, finish)
@@ -88,7 +90,7 @@ def main():
         med, low = clock(lambda jit=jit: sim.simulate(problem, jit=jit))
         rows.append(
             (
-                f"simulate(), 4 km, dt = 0.01 s ({result.backend})",
+                f"simulate(), 4 km, default dt = {sim.RK4_DT_S:g} s ({result.backend})",
                 f"{1e3 * med:.1f} ms (min {1e3 * low:.1f})",
             )
         )
