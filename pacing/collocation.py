@@ -27,8 +27,10 @@ class Collocation:
     Parameters
     ----------
     intervals : int
-        Collocation intervals over the race phase (distance). Each velodrome piece gets a
-        share in proportion to its length, finer over the first lap.
+        Collocation intervals over the race phase (distance), as a target: each velodrome
+        piece (a region, or half a straight) gets a share in proportion to its length,
+        finer over the first lap, and at least one, so a 4 km race on a 250 m track never
+        has fewer than 162 (the default 160 gives 196).
     degree : int
         Collocation points per interval (1-9).
     scheme : {"radau", "legendre"}
