@@ -82,6 +82,8 @@ def run(args) -> int:
         )
     else:
         print(f"  slip: none (|eq. 17 ratio| <= {friction:g})")
+    for note in result.notes:
+        print(f"  note: {note}")
     for path, write in ((args.json, result.write_json), (args.csv, result.write_csv)):
         if path:
             print(f"  wrote {write(path)}")
