@@ -923,24 +923,8 @@ def simulate(
                 f"RK4 rollout ran in the CasADi VM (JIT unavailable: {_JIT_UNAVAILABLE[0]})"
             )
 
-    # W' balance from the power applied; the models' own warnings are passed on.
-    rider = problem.rider
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        differential = energy.w_prime_balance_differential(t, applied, rider.cp_w, rider.w_prime_j)
-        integral = energy.w_prime_balance_integral(
-            t, applied, rider.cp_w, rider.w_prime_j, tau_model, tau_s=tau_s
-        )
-    # The W' models' own caveats (e.g. an undefined D_CP for a ride that never recovers, as
-    # in most pursuits) describe the analysis, not the ride: they are notes, not warnings.
-    notes.extend(str(w.message) for w in caught)
-    if tau_s is not None:
-        notes.append(f"integral W' model: tau = {tau_s:g} s as given")
-    elif integral.d_cp_w is not None:
-        notes.append(
-            f"integral W' model: D_CP = {integral.d_cp_w:.1f} W (CP minus the mean power below "
-            f"CP) gives tau = {integral.tau_s:.0f} s ({tau_model.value})"
-        )
+    differential, integral, w_notes = _w_prime_balances(t, applied, problem.rider, tau_model, tau_s)
+    notes.extend(w_notes)
 
     friction = problem.bike.lateral_friction
     slip = _slip_intervals(s, rec[_REC["slip_ratio"]], friction)
@@ -995,6 +979,30 @@ def simulate(
         notes=tuple(notes),
         lateral_friction=friction,
     )
+
+
+def _w_prime_balances(t, applied, rider, tau_model, tau_s):
+    """W' balance of the applied power by both models, and notes on how tau was found.
+
+    The W' models' own caveats (e.g. an undefined D_CP for a ride that never recovers, as in
+    most pursuits) describe the analysis, not the ride: they become notes, not warnings.
+    """
+    notes = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        differential = energy.w_prime_balance_differential(t, applied, rider.cp_w, rider.w_prime_j)
+        integral = energy.w_prime_balance_integral(
+            t, applied, rider.cp_w, rider.w_prime_j, tau_model, tau_s=tau_s
+        )
+    notes.extend(str(w.message) for w in caught)
+    if tau_s is not None:
+        notes.append(f"integral W' model: tau = {tau_s:g} s as given")
+    elif integral.d_cp_w is not None:
+        notes.append(
+            f"integral W' model: D_CP = {integral.d_cp_w:.1f} W (CP minus the mean power below "
+            f"CP) gives tau = {integral.tau_s:.0f} s ({tau_model.value})"
+        )
+    return differential, integral, notes
 
 
 def _time_limit_s(distance: float) -> float:
