@@ -1,8 +1,8 @@
 """Build and solve time of the optimiser, and finish-time error against a very fine mesh.
 
-Run by hand: ``python benchmarks/bench_optimize.py [--reference-intervals N]``. Prints a
-Markdown table for benchmarks/README.md. Each row is the median of ``--repeats`` fresh builds
-and cold solves (a new process would add the one-off CasADi import, about 0.3 s).
+Run by hand: ``python benchmarks/bench_optimize.py [--reference-intervals N] [--variants]``.
+Prints a Markdown table for benchmarks/README.md. Each row is the median of ``--repeats``
+fresh builds and cold solves (a new process would add the one-off CasADi import, about 0.3 s).
 """
 
 import argparse
@@ -45,6 +45,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--reference-intervals", type=int, default=2560)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--variants", action="store_true", help="schemes and degrees at the default mesh instead"
+    )
     args = parser.parse_args()
     reference = run(args.reference_intervals, 1)
     print(
@@ -58,6 +61,20 @@ def main():
         "build+solve [s] | iterations | warm re-solve [s] (iterations) |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
+    if args.variants:
+        print()
+        print("| scheme | degree | finish [s] | error [ms] | build+solve [s] | iterations |")
+        print("|---|---|---|---|---|---|")
+        for scheme in ("radau", "legendre"):
+            for degree in (2, 3, 4, 5):
+                row = run(160, args.repeats, degree=degree, scheme=scheme)
+                err = 1000 * (row["finish_s"] - reference["finish_s"])
+                print(
+                    f"| {scheme} | {degree} | {row['finish_s']:.5f} | {err:+.3f} | "
+                    f"{row['build_s'] + row['solve_s']:.2f} | {row['iterations']:.0f} |",
+                    flush=True,
+                )
+        return
     for n in (96, 160, 240, 320, 640, 1280):
         row = run(n, args.repeats)
         err = 1000 * (row["finish_s"] - reference["finish_s"])
