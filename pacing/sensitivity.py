@@ -67,6 +67,7 @@ from pacing.simulate import (
     rollout_function,
     simulate,
     step_function,
+    time_limit_s,
 )
 
 __all__ = [
@@ -475,7 +476,7 @@ def _rollout_states(problem: Problem, power_at, dt: float, pv: np.ndarray) -> np
     steps = max(1, round(CHUNK_S / dt))
     rollout, _ = rollout_function(dt, steps)
     distance = problem.event.distance_m
-    limit = 60.0 + distance  # simulate's time limit: 1 m/s on average
+    limit = time_limit_s(distance)
     x = np.array([0.0, problem.event.start_speed_mps])
     states, k0 = [x[:, None]], 0
     while x[0] < distance:

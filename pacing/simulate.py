@@ -87,6 +87,7 @@ __all__ = [
     "rollout_function",
     "simulate",
     "step_function",
+    "time_limit_s",
 ]
 
 RK4_DT_S = 0.05
@@ -882,7 +883,7 @@ def simulate(
     dt = _check_dt((PAPER_DT_S if paper else RK4_DT_S) if dt is None else dt)
     source = power_source(problem, power, continue_with_generic)
     distance = problem.event.distance_m
-    stop_s = min(source.stop_s, _time_limit_s(distance))
+    stop_s = min(source.stop_s, time_limit_s(distance))
     if paper:
         grid, backend = _paper_grid(problem, source, dt, stop_s), "numpy"
     else:
@@ -1005,7 +1006,7 @@ def _w_prime_balances(t, applied, rider, tau_model, tau_s):
     return differential, integral, notes
 
 
-def _time_limit_s(distance: float) -> float:
+def time_limit_s(distance: float) -> float:
     """Longest simulated time [s]: slower than 1 m/s on average is not a race."""
     return 60.0 + distance / 1.0
 
