@@ -20,11 +20,7 @@ from pacing.io.power import (
 )
 
 DATA = Path(__file__).resolve().parent / "data"
-FIT_DIR = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "fit"
-needs_fit = pytest.mark.skipif(
-    not FIT_DIR.is_dir(),
-    reason=f"FIT fixtures not found at {FIT_DIR} (the repository is checked out next to shared/)",
-)
+FIT_DIR = DATA / "fit"
 
 
 def _one_line_error(excinfo):
@@ -415,7 +411,7 @@ def test_non_fit_file_named_fit(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------
-# FIT: real files in ../shared/fixtures/fit
+# FIT: real files in tests/data/fit
 #
 # Counts and times below were read off the files with fitdecode directly: the indoor file
 # has 2263 record messages, 2222 with power, from 12:54:19 to 13:32:02 (2263 s); power is
@@ -429,7 +425,6 @@ def indoor():
         return read_power_file(FIT_DIR / "indoor-trainer-power.fit")
 
 
-@needs_fit
 def test_indoor_trainer_file(indoor):
     assert indoor.time_s.size == 2222
     assert indoor.duration_s == 2263.0
@@ -444,7 +439,6 @@ def test_indoor_trainer_file(indoor):
     assert "gap of 37 s from t = 335 s to 372 s" in notes
 
 
-@needs_fit
 def test_road_ride_file():
     path = FIT_DIR / "road-ride-short-power.fit"
     with pytest.warns(RuntimeWarning, match=re.escape(f"{path}: 1 gap(s) longer than 5 s")):
@@ -458,7 +452,6 @@ def test_road_ride_file():
     assert profile.cadence_rpm[0] == 90.0
 
 
-@needs_fit
 @pytest.mark.parametrize(
     ("name", "reason"),
     [
@@ -478,7 +471,6 @@ def test_corrupt_fixtures_have_no_power(name, reason):
     _one_line_error(excinfo)
 
 
-@needs_fit
 def test_truncated_real_file_keeps_a_prefix(tmp_path, indoor):
     path = tmp_path / "cut.fit"
     path.write_bytes((FIT_DIR / "indoor-trainer-power.fit").read_bytes()[:15000])
@@ -493,7 +485,6 @@ def test_truncated_real_file_keeps_a_prefix(tmp_path, indoor):
     np.testing.assert_array_equal(cut.power_w, indoor.power_w[:n])
 
 
-@needs_fit
 def test_crc_mismatch_warns_and_keeps_records(tmp_path, indoor):
     data = bytearray((FIT_DIR / "indoor-trainer-power.fit").read_bytes())
     data[-1] ^= 0xFF  # the file CRC
@@ -507,7 +498,6 @@ def test_crc_mismatch_warns_and_keeps_records(tmp_path, indoor):
     np.testing.assert_array_equal(profile.power_w, indoor.power_w)
 
 
-@needs_fit
 def test_fit_with_other_extension_is_sniffed(tmp_path, indoor):
     path = tmp_path / "ride.bin"
     shutil.copy(FIT_DIR / "indoor-trainer-power.fit", path)

@@ -26,7 +26,7 @@ from pacing.simulate import (
     step_function,
 )
 
-FIT_DIR = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "fit"
+FIT_DIR = Path(__file__).resolve().parent / "data" / "fit"
 G = physics.GRAVITY
 
 
