@@ -1,0 +1,438 @@
+"""One vocabulary for rides: splits, laps, W' minimum, slip, and the :class:`Ride` base.
+
+A simulated ride (:class:`pacing.simulate.SimulationResult`) and an optimal one
+(:class:`pacing.optimize.OptimalPacing`) are both :class:`Ride` objects: the problem they
+rode, the finish, every half-lap split, the laps, time series under one set of names (units
+in the names, :data:`SERIES_NAMES`), warnings and notes. Plots, the report and the writers
+take any :class:`Ride`.
+
+Nothing here reads or writes files: :meth:`Ride.to_dict` gives plain JSON-ready data, and
+:mod:`pacing.io.results` writes it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import pandas
+
+    from pacing.problem import Problem
+
+__all__ = [
+    "SERIES_NAMES",
+    "SERIES_UNITS",
+    "Lap",
+    "Ride",
+    "SlipInterval",
+    "Split",
+    "WPrimeMinimum",
+    "check_series",
+    "clock",
+    "jsonable",
+    "laps_from_splits",
+    "slip_intervals",
+    "slip_message",
+]
+
+SERIES_NAMES: tuple[str, ...] = (
+    "time_s",
+    "distance_m",
+    "power_w",
+    "power_limit_w",
+    "speed_com_mps",
+    "speed_wheel_mps",
+    "cadence_rpm",
+    "lean_deg",
+    "camber_deg",
+    "drag_force_n",
+    "rolling_force_n",
+    "slip_ratio",
+    "w_prime_balance_j",
+)
+"""Series every :class:`Ride` carries, in this order, sampled along the ride from the gun to
+the finish (or the end of the ride): time, race distance on the wheel path, applied power,
+the pedalling limit at that cadence, centre-of-mass and wheel speeds, cadence, lean from the
+vertical (``90 deg - alpha``), camber against the banking, drag and rolling-resistance
+forces, the eq. 17 side-to-normal force ratio, and W' balance by the differential model
+(Skiba et al. 2015). A kind of ride may carry more (its own docstring lists them)."""
+
+SERIES_UNITS: Mapping[str, str] = {
+    "time_s": "s",
+    "distance_m": "m",
+    "power_w": "W",
+    "power_limit_w": "W",
+    "speed_com_mps": "m/s",
+    "speed_wheel_mps": "m/s",
+    "cadence_rpm": "rpm",
+    "lean_deg": "deg",
+    "camber_deg": "deg",
+    "drag_force_n": "N",
+    "rolling_force_n": "N",
+    "slip_ratio": "-",
+    "w_prime_balance_j": "J",
+}
+"""Unit of each of :data:`SERIES_NAMES` (also spelled in the name's suffix)."""
+
+
+# --------------------------------------------------------------------------------------------
+# The pieces of a ride
+
+
+@dataclass(frozen=True)
+class Split:
+    """Time at which the wheels cross a distance from the start."""
+
+    distance_m: float
+    """Race distance on the wheel path [m]."""
+    time_s: float
+    """Time from the start [s], interpolated at the crossing."""
+    lap: bool
+    """True at a whole number of laps, False at a half lap."""
+
+
+@dataclass(frozen=True)
+class Lap:
+    """One lap (or the last part lap) of the race."""
+
+    number: int
+    """Lap number from 1."""
+    distance_m: float
+    """Race distance at the end of the lap [m]."""
+    time_s: float
+    """Cumulative time at the end of the lap [s]."""
+    lap_time_s: float
+    """Time for this lap [s]."""
+    length_m: float
+    """Length of this lap [m] (the lap length, or less for a last part lap)."""
+    mean_power_w: float
+    """Time-mean applied power over the lap [W]."""
+
+    @property
+    def mean_wheel_speed_mps(self) -> float:
+        """Lap length over lap time [m/s] (what a trackside timer measures)."""
+        return self.length_m / self.lap_time_s
+
+    @property
+    def mean_wheel_speed_kmh(self) -> float:
+        """Mean wheel speed [km/h]."""
+        return 3.6 * self.mean_wheel_speed_mps
+
+
+@dataclass(frozen=True)
+class WPrimeMinimum:
+    """Lowest W' balance of a ride and where it happened."""
+
+    balance_j: float
+    """Lowest balance [J]; negative if more than W' was spent."""
+    time_s: float
+    """Time of the lowest balance [s]."""
+    distance_m: float
+    """Race distance at that time [m]."""
+    fraction_used: float
+    """Share of W' used at the lowest point, ``(W' - balance)/W'`` [-]."""
+    model: str
+    """The W' balance model (and tau model) used."""
+    tau_s: float | None = None
+    """Recovery time constant of the integral model [s]; None for the differential model."""
+
+
+@dataclass(frozen=True)
+class SlipInterval:
+    """A stretch where the side-to-normal force ratio (eq. 17) exceeds the tyre's friction."""
+
+    start_m: float
+    """Race distance where the ratio first exceeds the friction [m]."""
+    end_m: float
+    """Race distance where it falls back below [m]."""
+    peak_ratio: float
+    """Ratio of largest magnitude in the stretch (signed: positive pushes up the banking)."""
+    peak_at_m: float
+    """Race distance of the peak [m]."""
+
+
+def slip_intervals(
+    distance_m: np.ndarray, ratio: np.ndarray, friction: float
+) -> tuple[SlipInterval, ...]:
+    """The stretches where ``|ratio| > friction``, each with its signed peak.
+
+    Parameters
+    ----------
+    distance_m : array
+        Race distance of each sample [m], increasing.
+    ratio : array
+        Side-to-normal force ratio (eq. 17) at each sample [-].
+    friction : float
+        Lateral friction coefficient of the tyres [-].
+    """
+    ratio = np.asarray(ratio, dtype=float)
+    over = np.abs(ratio) > friction
+    if not over.any():
+        return ()
+    edges = np.diff(np.concatenate([[0], over.astype(int), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    stops = np.flatnonzero(edges == -1) - 1
+    intervals = []
+    for a, b in zip(starts, stops, strict=True):
+        i = a + int(np.argmax(np.abs(ratio[a : b + 1])))
+        intervals.append(
+            SlipInterval(
+                float(distance_m[a]), float(distance_m[b]), float(ratio[i]), float(distance_m[i])
+            )
+        )
+    return tuple(intervals)
+
+
+def slip_message(slip: Sequence[SlipInterval], friction: float) -> str:
+    """The one-line warning for a ride whose tyres slip (``slip`` not empty)."""
+    worst = max(slip, key=lambda x: abs(x.peak_ratio))
+    message = (
+        f"tyre slips at s = {slip[0].start_m:.0f} m: side/normal force "
+        f"{abs(worst.peak_ratio):.2f} > {friction:g}"
+    )
+    if len(slip) > 1:
+        message += f" ({len(slip)} stretches, worst at s = {worst.peak_at_m:.0f} m)"
+    return message
+
+
+def laps_from_splits(
+    splits: Sequence[Split],
+    time_s: np.ndarray,
+    work_j: np.ndarray,
+    finish: tuple[float, float] | None = None,
+) -> tuple[Lap, ...]:
+    """Lap rows from the whole-lap splits, and the finish if it is not at a whole lap.
+
+    Parameters
+    ----------
+    splits : sequence of Split
+        Half-lap and lap splits in order; only those with ``lap`` set end a lap.
+    time_s, work_j : array
+        Time [s] and cumulative applied work [J] along the ride (increasing time); the mean
+        power of a lap is its work over its time, with the work interpolated linearly at the
+        lap's ends.
+    finish : (distance_m, time_s), optional
+        The finish of a finished ride; it ends a last part lap when it is not at a whole lap.
+    """
+    ends = [(sp.distance_m, sp.time_s) for sp in splits if sp.lap]
+    if finish is not None and (not ends or ends[-1][0] < finish[0] - 1e-9):
+        ends.append(finish)
+    laps = []
+    previous_d, previous_t = 0.0, 0.0
+    for number, (d, ts) in enumerate(ends, start=1):
+        lap_time = ts - previous_t
+        energy_j = np.interp(ts, time_s, work_j) - np.interp(previous_t, time_s, work_j)
+        laps.append(Lap(number, d, ts, lap_time, d - previous_d, float(energy_j / lap_time)))
+        previous_d, previous_t = d, ts
+    return tuple(laps)
+
+
+# --------------------------------------------------------------------------------------------
+# Plain data
+
+
+def clock(seconds: float | None, decimals: int = 3) -> str:
+    """``m:ss.sss`` for a time in seconds (``"-"`` for None or NaN)."""
+    if seconds is None or not math.isfinite(seconds):
+        return "-"
+    scale = 10**decimals
+    total = round(seconds * scale)
+    minutes, rest = divmod(total, 60 * scale)
+    width = 3 + decimals if decimals else 2
+    return f"{minutes}:{rest / scale:0{width}.{decimals}f}"
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` as plain JSON data.
+
+    Numpy arrays and scalars become lists and numbers, NaN and infinities None, enums their
+    values, dataclasses and mappings dicts, tuples and other sequences lists, paths strings.
+    """
+    if isinstance(value, enum.Enum):
+        return jsonable(value.value)
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        number = float(value)
+        return number if math.isfinite(number) else None
+    if isinstance(value, str) or value is None:
+        return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, np.ndarray):
+        return [jsonable(v) for v in value.tolist()]
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, Sequence | set | frozenset):
+        return [jsonable(v) for v in value]
+    raise ValueError(f"cannot write {type(value).__name__} {value!r} as JSON")
+
+
+def check_series(series: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """Series as 1-D numpy arrays of one length; ValueError naming the odd one out."""
+    arrays = {}
+    length = None
+    for name, values in series.items():
+        array = np.asarray(values)
+        if array.ndim != 1:
+            raise ValueError(f"series {name!r} must be 1-D, got shape {array.shape}")
+        if length is None:
+            length, first = array.size, name
+        elif array.size != length:
+            raise ValueError(
+                f"series {name!r} has {array.size} values but {first!r} has {length}; all "
+                f"series must have one length"
+            )
+        arrays[str(name)] = array
+    return arrays
+
+
+# --------------------------------------------------------------------------------------------
+# The ride
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Ride:
+    """What a ride did, whoever rode it: the simulator, the optimiser or a rider.
+
+    Subclasses add what their procedure knows (solver statistics, the simulation's step);
+    everything a plot, a report or a writer needs is here.
+    """
+
+    problem: Problem
+    """Rider, bike, venue and event ridden."""
+    finish_time_s: float | None
+    """Time at which the wheels cross the finish [s]; None if the ride did not finish."""
+    splits: tuple[Split, ...]
+    """Every half lap and lap crossed, in order (``lap`` flags whole laps)."""
+    laps: tuple[Lap, ...]
+    """One row per lap completed (and a last part lap if the distance is not whole laps)."""
+    series: Mapping[str, np.ndarray]
+    """Time series along the ride: at least :data:`SERIES_NAMES`, all of one length."""
+    warnings: tuple[str, ...] = ()
+    """The RuntimeWarnings the ride raised (slip, a failed solve, a profile ending early)."""
+    notes: tuple[str, ...] = ()
+    """What was done, in sentences (power source, clipping, models used)."""
+
+    @property
+    def finished(self) -> bool:
+        """Whether the event distance was reached."""
+        return self.finish_time_s is not None
+
+    @property
+    def distance_m(self) -> float:
+        """Event distance [m]."""
+        return self.problem.event.distance_m
+
+    @property
+    def problem_name(self) -> str:
+        """Name of the problem ridden."""
+        return self.problem.name
+
+    @property
+    def lap_splits(self) -> tuple[Split, ...]:
+        """Splits at whole laps only."""
+        return tuple(s for s in self.splits if s.lap)
+
+    @property
+    def mean_power_w(self) -> float:
+        """Time-mean applied power over the ride [W]."""
+        t, p = self.series["time_s"], self.series["power_w"]
+        duration = t[-1] - t[0]
+        return float(np.trapezoid(p, t) / duration) if duration > 0 else float(p[0])
+
+    def lap_table(self) -> list[dict[str, float]]:
+        """Target times for a coach on the line: one row per half lap crossed.
+
+        Returns rows ``{"distance_m", "lap", "half_lap_s", "lap_s", "cumulative_s",
+        "mean_power_w", "mean_speed_kmh"}``: ``lap`` is the distance in laps, ``lap_s`` the
+        time of the lap ending there (only on whole laps, else NaN), the means are over the
+        half lap (power by time, speed as distance over time).
+        """
+        rows, previous_half, previous_lap, previous_d = [], 0.0, 0.0, 0.0
+        lap_length = self.problem.velodrome.lap_length_m
+        t, p = self.series["time_s"], self.series["power_w"]
+        for split in self.splits:
+            duration = split.time_s - previous_half
+            inside = (t >= previous_half - 1e-9) & (t <= split.time_s + 1e-9)
+            rows.append(
+                {
+                    "distance_m": split.distance_m,
+                    "lap": split.distance_m / lap_length,
+                    "half_lap_s": duration,
+                    "lap_s": split.time_s - previous_lap if split.lap else math.nan,
+                    "cumulative_s": split.time_s,
+                    "mean_power_w": float(np.trapezoid(p[inside], t[inside]) / duration),
+                    "mean_speed_kmh": (split.distance_m - previous_d) / duration * 3.6,
+                }
+            )
+            previous_half, previous_d = split.time_s, split.distance_m
+            if split.lap:
+                previous_lap = split.time_s
+        return rows
+
+    def lap_rows(self) -> list[dict[str, float]]:
+        """One dict per lap: number, distance, cumulative and lap time, mean speed and power."""
+        return [
+            {
+                "lap": lap.number,
+                "distance_m": lap.distance_m,
+                "time_s": lap.time_s,
+                "lap_time_s": lap.lap_time_s,
+                "mean_wheel_speed_kmh": lap.mean_wheel_speed_kmh,
+                "mean_power_w": lap.mean_power_w,
+            }
+            for lap in self.laps
+        ]
+
+    def summary(self) -> dict[str, Any]:
+        """Headline figures as a plain dict; subclasses add their own keys."""
+        return {
+            "problem": self.problem_name,
+            "finish_time_s": self.finish_time_s,
+            "finished": self.finished,
+            "distance_m": self.distance_m,
+            "mean_power_w": self.mean_power_w,
+            "warnings": list(self.warnings),
+            "notes": list(self.notes),
+        }
+
+    def series_table(self) -> dict[str, np.ndarray]:
+        """The series written by :meth:`to_dict` and the CSV writers (all of them)."""
+        return dict(self.series)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ride as JSON-ready data.
+
+        The keys of :meth:`summary`, plus ``splits`` (one entry per lap, :meth:`lap_rows`),
+        ``half_lap_splits``, ``schedule`` (:meth:`lap_table`) and ``series``
+        (:meth:`series_table`).
+        """
+        document = jsonable(self.summary())
+        document["splits"] = jsonable(self.lap_rows())
+        document["half_lap_splits"] = jsonable(self.splits)
+        document["schedule"] = jsonable(self.lap_table())
+        document["series"] = jsonable(check_series(self.series_table()))
+        return document
+
+    def to_dataframe(self) -> pandas.DataFrame:
+        """The series as a pandas DataFrame (needs the optional ``pandas`` package)."""
+        try:
+            import pandas
+        except ImportError:
+            raise ImportError(
+                "Ride.to_dataframe needs pandas: pip install 'pacing[pandas]'"
+            ) from None
+        return pandas.DataFrame(check_series(self.series_table()))
