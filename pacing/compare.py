@@ -9,6 +9,9 @@ second solve is warm-started from the first, which takes a fraction of the time.
 :func:`first_order_difference` estimates the same difference from the gradient of the
 optimum's finish time at the base (central finite differences), which shows how far the
 change is from linear.
+
+:func:`with_value` (one changed value) is :func:`pacing.problem.with_value`, and the two
+scenarios of ``pacing compare`` are read by :func:`pacing.io.scenarios.load_scenarios`.
 """
 
 from __future__ import annotations
@@ -17,17 +20,16 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from pacing.optimize import Collocation, OptimalPacing, PacingOptimizer
-from pacing.problem import SECTIONS, Problem
+from pacing.problem import SECTIONS, Problem, with_value
+from pacing.ride import jsonable
 
 __all__ = [
     "Comparison",
     "compare",
     "first_order_difference",
-    "load_scenarios",
     "problem_changes",
     "with_value",
 ]
@@ -55,17 +57,6 @@ def problem_changes(base: Problem, other: Problem) -> tuple[tuple[str, Any, Any]
     if pa != pb and "environment.pressure_pa" not in keys:
         changes.append(("environment.air_pressure_pa", pa, pb))
     return tuple(changes)
-
-
-def with_value(problem: Problem, key: str, value) -> Problem:
-    """``problem`` with one ``section.key`` replaced (checked by the section's dataclass)."""
-    section, _, name = key.partition(".")
-    if section not in SECTIONS:
-        raise ValueError(f"unknown section {section!r} in {key!r} (known: {', '.join(SECTIONS)})")
-    part = getattr(problem, section)
-    if name not in {f.name for f in dataclasses.fields(part)}:
-        raise ValueError(f"unknown key {key!r}")
-    return dataclasses.replace(problem, **{section: dataclasses.replace(part, **{name: value})})
 
 
 def _is_whole_number_field(key: str) -> bool:
@@ -150,7 +141,6 @@ class Comparison:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: both finish times and splits, the changes, the lap table."""
-        from pacing.io.results import jsonable
 
         def side(result: OptimalPacing, label: str) -> dict[str, Any]:
             return {
@@ -299,32 +289,3 @@ def first_order_difference(
         terms[key] = (derivative, dp, derivative * dp)
     estimate = math.fsum(t[2] for t in terms.values())
     return {"estimate_s": estimate, "terms": terms, "exact_s": comparison.finish_difference_s}
-
-
-def load_scenarios(
-    base: str | Path, other: str | Path | None = None, overrides: list[str] | None = None
-) -> tuple[Problem, Problem, str, str]:
-    """The two problems of ``pacing compare`` and their labels.
-
-    ``base`` and ``other`` are built-in names or TOML paths. The ``--set`` overrides apply to
-    the other scenario: to ``other`` if given, else to a copy of ``base``.
-
-    Returns
-    -------
-    base problem, other problem, base label, other label
-    """
-    from pacing.io.problems import load_problem
-
-    overrides = list(overrides or [])
-    base_problem = load_problem(base)
-    if other is None:
-        if not overrides:
-            raise ValueError(
-                "pacing compare needs OTHER.toml or at least one --set KEY=VALUE to compare against"
-            )
-        other_problem = load_problem(base, overrides)
-        other_label = f"{base_problem.name} with " + ", ".join(overrides)
-    else:
-        other_problem = load_problem(other, overrides)
-        other_label = other_problem.name + (f" with {', '.join(overrides)}" if overrides else "")
-    return base_problem, other_problem, base_problem.name, other_label

@@ -1,11 +1,12 @@
-"""Figures, drawn with matplotlib's object API (no global state, no display needed).
+"""Figures, drawn with matplotlib's object API (no pyplot, no global state, no display).
 
-Every function returns a :class:`matplotlib.figure.Figure`; :func:`save` writes one to a file
-and closes it. Ride figures take a result object: an
-:class:`pacing.optimize.OptimalPacing` (which carries its problem) or a
-:class:`pacing.simulate.SimulationResult` (pass the problem it rode). Both have a ``series``
-mapping with ``distance_m``, ``time_s``, ``power_w``, ``speed_com_mps``, ``speed_wheel_mps``,
-``lean_deg`` (from the vertical) and ``w_prime_balance_j``, and ``splits``.
+Every function returns a :class:`matplotlib.figure.Figure` that belongs to no pyplot
+window, so importing this module selects no backend and leaves a notebook's alone;
+:func:`save` writes a figure to a file. Ride figures take any :class:`pacing.ride.Ride` (an
+:class:`pacing.optimize.OptimalPacing`, a :class:`pacing.simulate.SimulationResult`...) and
+draw its problem's track and rider (``problem=`` draws another's, or gives the problem to a
+result that does not carry it) from the series of :data:`pacing.ride.SERIES_NAMES`.
+A series that is not finite or beyond :data:`PLOT_LIMITS` is refused with a ValueError.
 
 Race distance is on the wheel path (the measurement line); bends (entry to exit) are shaded
 grey; speeds are drawn in km/h.
@@ -14,19 +15,42 @@ grey; speeds are drawn in km/h.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 from matplotlib.ticker import MultipleLocator
 
-from pacing.io.results import clock
+from pacing.analysis import ActualSplits, predicted_times, ride_of
+from pacing.optimize import OptimalPacing
+from pacing.problem import Problem
+from pacing.ride import SERIES_UNITS, Ride, clock
+from pacing.simulate import SimulationResult
 from pacing.velodrome import Velodrome
+
+__all__ = [
+    "PLOT_LIMITS",
+    "agreement_figure",
+    "clock",
+    "comparison_figure",
+    "lap_average",
+    "lap_figure",
+    "lean_w_prime_figure",
+    "power_speed_figure",
+    "predicted_times",
+    "ride_figure",
+    "save",
+    "sensitivity_figure",
+    "shade_bends",
+    "simulation_figure",
+    "splits_figure",
+    "track_figure",
+]
+
 
 KMH = 3.6
 """km/h per m/s."""
@@ -34,6 +58,21 @@ KMH = 3.6
 WHEEL_COLOUR = "C3"
 COM_COLOUR = "C0"
 POWER_COLOUR = "C2"
+
+PLOT_LIMITS: Mapping[str, float] = {
+    "distance_m": 1e6,
+    "time_s": 1e6,
+    "power_w": 1e5,
+    "power_requested_w": 1e5,
+    "power_limit_w": 1e5,
+    "speed_com_mps": 200.0,
+    "speed_wheel_mps": 200.0,
+    "lean_deg": 180.0,
+    "w_prime_balance_j": 1e8,
+    "w_prime_balance_integral_j": 1e8,
+}
+"""Largest magnitude of each drawn series that a ride figure accepts (in the series' unit):
+far beyond any ride (100 kW, 720 km/h), so only broken input is refused."""
 
 
 def _coloured_path(ax, x, y, values, cmap, label, *, linewidth=4, shrink=0.8):
@@ -61,9 +100,9 @@ def shade_bends(ax, velodrome: Velodrome, distance_max: float) -> None:
                 ax.axvspan(a, b, color="0.9", lw=0, zorder=0)
 
 
-def track_figure(velodrome: Velodrome):
+def track_figure(velodrome: Velodrome) -> Figure:
     """Plan view coloured by banking, and curvature and banking against lap distance."""
-    fig = plt.figure(figsize=(11, 4.8), layout="constrained")
+    fig = Figure(figsize=(11, 4.8), layout="constrained")
     grid = fig.add_gridspec(2, 2, width_ratios=[1.1, 1])
     plan = fig.add_subplot(grid[:, 0])
     s, x, y = velodrome.layout(1001)
@@ -91,15 +130,13 @@ def track_figure(velodrome: Velodrome):
     return fig
 
 
-def save(fig, path: str | Path) -> Path:
-    """Write a figure to ``path`` (format from the suffix) and close it."""
+def save(fig: Figure, path: str | Path) -> Path:
+    """Write a figure to ``path`` (format from the suffix)."""
     path = Path(path)
     try:
         fig.savefig(path, dpi=130)
     except (OSError, ValueError) as exc:
         raise ValueError(f"cannot write figure {path}: {exc}") from None
-    finally:
-        plt.close(fig)
     return path
 
 
@@ -107,34 +144,52 @@ def save(fig, path: str | Path) -> Path:
 # Helpers for ride figures
 
 
-def _problem_of(result, problem):
-    """The problem a result rode: given, or the result's own (OptimalPacing carries it)."""
-    problem = problem if problem is not None else getattr(result, "problem", None)
-    if problem is None:
-        raise ValueError(
-            f"a {type(result).__name__} does not carry its problem; pass problem=... to plot it"
-        )
-    return problem
+def _ride_and_problem(result: Ride, problem: Problem | None) -> tuple[Ride, Problem]:
+    """The ride, and the problem to draw: ``problem``, else the ride's own."""
+    ride = ride_of(result, problem)
+    return ride, problem if problem is not None else ride.problem
 
 
-def _series(result) -> dict[str, np.ndarray]:
-    series = getattr(result, "series", None)
-    if series is None:
-        raise ValueError(f"{type(result).__name__} has no series to plot")
-    return {name: np.asarray(values, dtype=float) for name, values in series.items()}
+def _drawable(ride: Ride) -> dict[str, np.ndarray]:
+    """The ride's series as float arrays, refusing drawn ones that are broken.
+
+    Raises
+    ------
+    ValueError
+        If a series of :data:`PLOT_LIMITS` holds a value that is not finite or beyond its
+        limit (matplotlib would fail on it, or draw nothing readable).
+    """
+    series = {name: np.asarray(values, dtype=float) for name, values in ride.series.items()}
+    for name, limit in PLOT_LIMITS.items():
+        values = series.get(name)
+        if values is None or values.size == 0:
+            continue
+        unit = SERIES_UNITS.get(name, "")
+        if not np.all(np.isfinite(values)):
+            bad = int(np.count_nonzero(~np.isfinite(values)))
+            raise ValueError(f"cannot plot {name}: {bad} of its values are not finite")
+        worst = float(np.max(np.abs(values)))
+        if worst > limit:
+            raise ValueError(
+                f"cannot plot {name}: {worst:.3g} {unit} is beyond the {limit:g} {unit} a ride "
+                f"can reach"
+            )
+    return series
 
 
-def _kind(result) -> str:
-    """``"optimum"`` or ``"simulation"`` (by duck type), for titles."""
-    return "optimum" if hasattr(result, "solver") else "simulation"
+def _kind(result: Ride) -> str:
+    """What rode, for titles: ``"optimum"``, ``"simulation, <procedure>"`` or ``"ride"``."""
+    if isinstance(result, OptimalPacing):
+        return "optimum"
+    if isinstance(result, SimulationResult):
+        return f"simulation, {result.mode}"
+    return "ride"
 
 
-def _title(result, problem, what: str) -> str:
-    finish = getattr(result, "finish_time_s", None)
+def _title(result: Ride, problem: Problem, what: str) -> str:
+    finish = result.finish_time_s
     done = f"finish {clock(finish)}" if finish is not None else "not finished"
-    mode = getattr(result, "mode", None)
-    kind = _kind(result) + (f", {mode}" if mode is not None else "")
-    return f"{problem.name} ({kind}): {what}; {done}"
+    return f"{problem.name} ({_kind(result)}): {what}; {done}"
 
 
 def _distance_axis(ax, problem, end: float) -> None:
@@ -147,9 +202,7 @@ def _distance_axis(ax, problem, end: float) -> None:
     ax.grid(alpha=0.15, which="minor", axis="x")
 
 
-def _bend_legend_patch():
-    from matplotlib.patches import Patch
-
+def _bend_legend_patch() -> Patch:
     return Patch(facecolor="0.9", edgecolor="none", label="bends (shaded)")
 
 
@@ -230,19 +283,13 @@ def _w_prime_panel(ax, s, problem):
     ax.legend(loc="upper right", fontsize=9, ncols=3)
 
 
-def _ride_panels(result, problem, panels, what, heights=None):
-    problem = _problem_of(result, problem)
-    s = _series(result)
+def _ride_panels(result, problem, panels, what, heights=None) -> Figure:
+    ride, problem = _ride_and_problem(result, problem)
+    s = _drawable(ride)
     d = s["distance_m"]
     end = float(d[-1]) if d.size else problem.event.distance_m
-    fig, axes = plt.subplots(
-        len(panels),
-        1,
-        figsize=(11, 1.0 + 2.9 * len(panels)),
-        sharex=True,
-        layout="constrained",
-        height_ratios=heights,
-    )
+    fig = Figure(figsize=(11, 1.0 + 2.9 * len(panels)), layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True, height_ratios=heights, squeeze=False)[:, 0]
     for ax, panel in zip(axes, panels, strict=True):
         if panel == "power":
             _power_panel(ax, s, problem)
@@ -258,15 +305,15 @@ def _ride_panels(result, problem, panels, what, heights=None):
     return fig
 
 
-def power_speed_figure(result, problem=None):
+def power_speed_figure(result: Ride, problem: Problem | None = None) -> Figure:
     """Power and speed (wheels and centre of mass) against race distance, bends shaded.
 
     Parameters
     ----------
-    result : OptimalPacing or SimulationResult
+    result : Ride
         The ride.
     problem : Problem, optional
-        The problem ridden; needed for a SimulationResult.
+        The problem to draw; default the ride's own.
 
     Returns
     -------
@@ -275,7 +322,7 @@ def power_speed_figure(result, problem=None):
     return _ride_panels(result, problem, ("power", "speed"), "power and speed")
 
 
-def lean_w_prime_figure(result, problem=None):
+def lean_w_prime_figure(result: Ride, problem: Problem | None = None) -> Figure:
     """Lean angle (with the track's banking) and W' balance against race distance.
 
     Lean is from the vertical (0 upright); where it equals the banking the bicycle stands
@@ -283,10 +330,10 @@ def lean_w_prime_figure(result, problem=None):
 
     Parameters
     ----------
-    result : OptimalPacing or SimulationResult
+    result : Ride
         The ride.
     problem : Problem, optional
-        The problem ridden; needed for a SimulationResult.
+        The problem to draw; default the ride's own.
 
     Returns
     -------
@@ -295,17 +342,17 @@ def lean_w_prime_figure(result, problem=None):
     return _ride_panels(result, problem, ("lean", "w_prime"), "lean and W' balance")
 
 
-def ride_figure(result, problem=None):
+def ride_figure(result: Ride, problem: Problem | None = None) -> Figure:
     """Power, speed, lean and W' balance against race distance in one figure.
 
     The figure of ``pacing optimize --plot``.
 
     Parameters
     ----------
-    result : OptimalPacing or SimulationResult
+    result : Ride
         The ride.
     problem : Problem, optional
-        The problem ridden; needed for a SimulationResult.
+        The problem to draw; default the ride's own.
 
     Returns
     -------
@@ -320,17 +367,17 @@ def ride_figure(result, problem=None):
     )
 
 
-def simulation_figure(result, problem=None):
+def simulation_figure(result: Ride, problem: Problem | None = None) -> Figure:
     """Power, speeds and W' balance against race distance, bends shaded.
 
     The figure of ``pacing simulate --plot`` (formerly ``pacing.plots_ride``).
 
     Parameters
     ----------
-    result : OptimalPacing or SimulationResult
+    result : Ride
         The ride.
     problem : Problem, optional
-        The problem ridden; needed for a SimulationResult.
+        The problem to draw; default the ride's own.
 
     Returns
     -------
@@ -345,15 +392,17 @@ def simulation_figure(result, problem=None):
     )
 
 
-def lap_average(result, problem=None, *, lap: int | None = None, points: int = 501):
+def lap_average(
+    result: Ride, problem: Problem | None = None, *, lap: int | None = None, points: int = 501
+) -> dict[str, Any]:
     """Speeds over one lap, or averaged over the laps of the race's steady middle.
 
     Parameters
     ----------
-    result : OptimalPacing or SimulationResult
+    result : Ride
         The ride.
     problem : Problem, optional
-        The problem ridden; needed for a SimulationResult.
+        The problem to draw; default the ride's own.
     lap : int, optional
         Lap number from 1. None averages laps 2 to N-1 of the N whole laps ridden (laps 2-15
         of a 4 km pursuit on a 250 m track), leaving out the standing start and the finish;
@@ -369,8 +418,8 @@ def lap_average(result, problem=None, *, lap: int | None = None, points: int = 5
         ``power_w`` (mean), ``laps`` (the lap numbers used) and ``label`` (e.g.
         ``"mean of laps 2-15"``).
     """
-    problem = _problem_of(result, problem)
-    s = _series(result)
+    ride, problem = _ride_and_problem(result, problem)
+    s = _drawable(ride)
     length = problem.velodrome.lap_length_m
     whole = math.floor(float(s["distance_m"][-1]) / length + 1e-9)
     if whole < 1:
@@ -405,7 +454,7 @@ def lap_average(result, problem=None, *, lap: int | None = None, points: int = 5
     }
 
 
-def lap_figure(result, problem=None, *, lap: int | None = None):
+def lap_figure(result: Ride, problem: Problem | None = None, *, lap: int | None = None) -> Figure:
     """The lap in plan view coloured by wheel speed, and speeds and power around the lap.
 
     Race distance is mapped to lap distance (modulo the lap length) onto the plan view of
@@ -413,10 +462,10 @@ def lap_figure(result, problem=None, *, lap: int | None = None):
 
     Parameters
     ----------
-    result : OptimalPacing or SimulationResult
+    result : Ride
         The ride.
     problem : Problem, optional
-        The problem ridden; needed for a SimulationResult.
+        The problem to draw; default the ride's own.
     lap : int, optional
         One lap (from 1), or None for the mean of the middle laps (see :func:`lap_average`);
         the title says which.
@@ -425,10 +474,10 @@ def lap_figure(result, problem=None, *, lap: int | None = None):
     -------
     matplotlib.figure.Figure
     """
-    problem = _problem_of(result, problem)
+    ride, problem = _ride_and_problem(result, problem)
     v = problem.velodrome
-    mean = lap_average(result, problem, lap=lap)
-    fig = plt.figure(figsize=(12, 5.6), layout="constrained")
+    mean = lap_average(ride, problem, lap=lap)
+    fig = Figure(figsize=(12, 5.6), layout="constrained")
     grid = fig.add_gridspec(2, 2, width_ratios=[1.15, 1])
     plan = fig.add_subplot(grid[:, 0])
     s, x, y = v.layout(1001)
@@ -494,35 +543,17 @@ def lap_figure(result, problem=None, *, lap: int | None = None):
     return fig
 
 
-def predicted_times(result, distances) -> np.ndarray:
-    """Predicted time [s] at each race distance [m]; NaN beyond the distance reached.
-
-    Exact at the result's own splits; elsewhere interpolated linearly in the series (its
-    samples are metres apart, so the error is well below a millisecond).
-    """
-    distances = np.asarray(distances, dtype=float)
-    s = _series(result)
-    d, t = s["distance_m"], s["time_s"]
-    keep = np.append(np.diff(d) > 0, True)
-    out = np.interp(distances, d[keep], t[keep], right=np.nan)
-    for split in getattr(result, "splits", ()):
-        out[np.abs(distances - split.distance_m) < 1e-6] = split.time_s
-    finish = getattr(result, "finish_time_s", None)
-    problem = getattr(result, "problem", None)
-    total = problem.event.distance_m if problem is not None else getattr(result, "distance_m", 0)
-    if finish is not None:
-        out[np.abs(distances - float(total)) < 1e-6] = finish
-    return out
-
-
-def _difference_figure(distance, predicted, actual, *, title, predicted_label, actual_label):
+def _difference_figure(
+    distance, predicted, actual, *, title: str, predicted_label: str, actual_label: str
+) -> Figure:
     distance = np.asarray(distance, dtype=float)
     diff = np.asarray(predicted, dtype=float) - np.asarray(actual, dtype=float)
     # Milliseconds when the differences are small (a check), else seconds.
     small = np.all(np.abs(diff[np.isfinite(diff)]) < 0.1)
     scale, unit = (1000.0, "ms") if small else (1.0, "s")
     diff = diff * scale
-    fig, (ax_c, ax_i) = plt.subplots(2, 1, figsize=(11, 7), sharex=True, layout="constrained")
+    fig = Figure(figsize=(11, 7), layout="constrained")
+    ax_c, ax_i = fig.subplots(2, 1, sharex=True)
     ax_c.axhline(0.0, color="k", lw=0.9)
     ax_c.plot(distance, diff, "o-", color="C0", lw=1.4, ms=4)
     finite = np.flatnonzero(np.isfinite(diff))
@@ -567,18 +598,19 @@ def _difference_figure(distance, predicted, actual, *, title, predicted_label, a
     return fig
 
 
-def splits_figure(result, actual, problem=None, *, label: str = "model"):
+def splits_figure(
+    result: Ride, actual: ActualSplits, problem: Problem | None = None, *, label: str = "model"
+) -> Figure:
     """Predicted minus actual split times against distance (Lukes et al. 2012, Figure 8).
 
     Parameters
     ----------
-    result : OptimalPacing or SimulationResult
+    result : Ride
         The prediction.
-    actual : ActualSplits-like
-        Anything with ``distance_m`` and ``time_s`` arrays (see
-        :class:`pacing.report.ActualSplits`), and optionally ``source``.
+    actual : ActualSplits
+        The ridden splits (:class:`pacing.analysis.ActualSplits`).
     problem : Problem, optional
-        Only for the title (default: the result's own, if any).
+        The problem ridden; default the ride's own.
     label : str
         Name of the prediction in labels.
 
@@ -588,19 +620,19 @@ def splits_figure(result, actual, problem=None, *, label: str = "model"):
         Top: the cumulative difference at each split (positive: the model is slower than
         the ride). Bottom: the difference gained or lost over each split interval.
     """
+    ride, problem = _ride_and_problem(result, problem)
+    _drawable(ride)
     distance = np.asarray(actual.distance_m, dtype=float)
     ridden = np.asarray(actual.time_s, dtype=float)
-    predicted = predicted_times(result, distance)
-    problem = problem if problem is not None else getattr(result, "problem", None)
-    name = problem.name if problem is not None else getattr(result, "problem_name", "")
-    source = getattr(actual, "source", "")
-    title = f"{name}: {label} against ridden splits" + (f" ({source})" if source else "")
+    predicted = predicted_times(ride, distance)
+    source = actual.source
+    title = f"{problem.name}: {label} against ridden splits" + (f" ({source})" if source else "")
     return _difference_figure(
         distance, predicted, ridden, title=title, predicted_label=label, actual_label="ridden"
     )
 
 
-def agreement_figure(optimum, replay):
+def agreement_figure(optimum: Ride, replay: Ride) -> Figure:
     """Replay minus optimum at each half lap: the forward simulation as a check.
 
     Parameters
@@ -614,9 +646,10 @@ def agreement_figure(optimum, replay):
     -------
     matplotlib.figure.Figure
     """
+    optimum = ride_of(optimum)
     distance = np.array([s.distance_m for s in optimum.splits])
     reference = np.array([s.time_s for s in optimum.splits])
-    replayed = predicted_times(replay, distance)
+    replayed = predicted_times(replay, distance, optimum.problem)
     replayed_finish = (
         clock(replay.finish_time_s) if replay.finish_time_s is not None else "(not finished)"
     )
@@ -640,7 +673,7 @@ def _quantity(value, unit: str) -> str:
     return f"{value:g}" if unit in ("", "-", "1") else f"{value:g} {unit}"
 
 
-def sensitivity_figure(report, *, top: int | None = None):
+def sensitivity_figure(report: Any, *, top: int | None = None) -> Figure:
     """Ranking of parameters by their effect on finish time: horizontal bars.
 
     Parameters
@@ -670,7 +703,8 @@ def sensitivity_figure(report, *, top: int | None = None):
         f"(now {_quantity(float(f'{r.value:.4g}'), r.unit)})"
         for r in rows
     ]
-    fig, ax = plt.subplots(figsize=(10, 1.0 + 0.55 * len(rows)), layout="constrained")
+    fig = Figure(figsize=(10, 1.0 + 0.55 * len(rows)), layout="constrained")
+    ax = fig.subplots()
     colours = np.where(values > 0, "C3", "C0")
     ax.barh(np.arange(len(rows)), values, color=colours, alpha=0.85)
     ax.set_yticks(np.arange(len(rows)), labels, fontsize=9)
@@ -696,7 +730,7 @@ def sensitivity_figure(report, *, top: int | None = None):
     return fig
 
 
-def comparison_figure(comparison):
+def comparison_figure(comparison: Any) -> Figure:
     """Two scenarios lap by lap: lap times, and the gap (other minus base) lap by lap.
 
     Parameters
@@ -713,7 +747,8 @@ def comparison_figure(comparison):
     base = np.array([r["base_lap_s"] for r in rows])
     other = np.array([r["other_lap_s"] for r in rows])
     gap = np.array([r["cumulative_difference_s"] for r in rows])
-    fig, (ax_t, ax_d) = plt.subplots(2, 1, figsize=(11, 7), sharex=True, layout="constrained")
+    fig = Figure(figsize=(11, 7), layout="constrained")
+    ax_t, ax_d = fig.subplots(2, 1, sharex=True)
     ax_t.plot(laps, base, "o-", color="C0", label=f"base: {comparison.base_label}")
     ax_t.plot(laps, other, "s-", color="C3", label=f"other: {comparison.other_label}")
     ax_t.set_ylabel("lap time [s]")

@@ -303,3 +303,33 @@ SECTIONS = {
 def field_names(cls) -> list[str]:
     """Names of a section dataclass's fields."""
     return [f.name for f in fields(cls)]
+
+
+def with_value(problem: Problem, key: str, value: object) -> Problem:
+    """``problem`` with one ``section.key`` replaced, checked by the section's dataclass.
+
+    The one way to change a value of a problem in code (``--set`` does the same for a file).
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem to start from (it is not changed).
+    key : str
+        ``"section.field"``, e.g. ``"rider.cda_m2"``; sections are those of :data:`SECTIONS`.
+    value : object
+        The new value, in the field's unit.
+
+    Raises
+    ------
+    ValueError
+        For an unknown section or field, or a value the section refuses.
+    """
+    from dataclasses import replace
+
+    section, _, name = key.partition(".")
+    if section not in SECTIONS:
+        raise ValueError(f"unknown section {section!r} in {key!r} (known: {', '.join(SECTIONS)})")
+    part = getattr(problem, section)
+    if name not in field_names(type(part)):
+        raise ValueError(f"unknown key {key!r}")
+    return replace(problem, **{section: replace(part, **{name: value})})

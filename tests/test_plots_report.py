@@ -9,12 +9,15 @@ from html.parser import HTMLParser
 from types import SimpleNamespace
 
 import matplotlib
+import matplotlib.pyplot
 import numpy as np
 import pytest
 
-from pacing import plots, report
+from pacing import analysis, plots, report
 from pacing.cli import main
-from pacing.compare import compare, first_order_difference, load_scenarios, problem_changes
+from pacing.compare import compare, first_order_difference, problem_changes
+from pacing.io import splits as splits_io
+from pacing.io.scenarios import load_scenarios
 from pacing.optimize import PacingOptimizer
 from pacing.problem import Problem
 from pacing.simulate import simulate
@@ -44,7 +47,7 @@ def ride():
 
 @pytest.fixture(scope="module")
 def replay(optimum):
-    return report.replay_optimum(optimum)
+    return analysis.replay_optimum(optimum)
 
 
 def run(capsys, *argv):
@@ -236,7 +239,7 @@ def test_clock():
 
 def test_parse_splits_accepts_seconds_and_clock_times():
     text = "# ridden\ndistance_m,time_s\n250,21.5\n\n500 , 0:37.0\n1000,1:07.9\n"
-    got = report.parse_splits(text, "s.csv")
+    got = splits_io.parse_splits(text, "s.csv")
     assert np.array_equal(got.distance_m, [250.0, 500.0, 1000.0])
     assert got.time_s == pytest.approx([21.5, 37.0, 67.9])
     assert got.source == "s.csv"
@@ -257,20 +260,20 @@ def test_parse_splits_accepts_seconds_and_clock_times():
 )
 def test_bad_splits_are_one_line_errors(text, message):
     with pytest.raises(ValueError, match=message) as info:
-        report.parse_splits(text, "s.csv")
+        splits_io.parse_splits(text, "s.csv")
     assert "\n" not in str(info.value)
 
 
 def test_read_splits_names_a_missing_file(tmp_path):
     with pytest.raises(ValueError, match=r"nope\.csv: no such file"):
-        report.read_splits(tmp_path / "nope.csv")
+        splits_io.read_splits(tmp_path / "nope.csv")
 
 
 def test_split_comparison_is_predicted_minus_ridden(optimum):
     marks = np.array([250.0, 1000.0, 4000.0])
     predicted = plots.predicted_times(optimum, marks)
-    actual = report.ActualSplits(marks, predicted + np.array([0.5, -0.2, 1.0]), "hand")
-    rows = report.split_comparison_rows(optimum, actual)
+    actual = analysis.ActualSplits(marks, predicted + np.array([0.5, -0.2, 1.0]), "hand")
+    rows = analysis.split_comparison_rows(optimum, actual)
     assert [r["difference_s"] for r in rows] == pytest.approx([-0.5, 0.2, -1.0])
     assert [r["interval_difference_s"] for r in rows] == pytest.approx([-0.5, 0.7, -1.2])
     fig = plots.splits_figure(optimum, actual)
@@ -341,7 +344,7 @@ def test_replay_of_the_optimum_agrees(optimum, replay):
     # collocation interval, so the rest is the two discretisations' error).
     assert replay.finished
     assert replay.finish_time_s == pytest.approx(optimum.finish_time_s, abs=0.01)
-    agreement = report._agreement(optimum, replay)
+    agreement = analysis.agreement(optimum, replay)
     assert agreement["max_split_difference_s"] < 0.01
 
 

@@ -14,7 +14,8 @@ def _row(cells, widths) -> str:
 def run(args) -> int:
     """Optimise two scenarios and print the difference in finish and lap times."""
     from pacing.cli._common import clock
-    from pacing.compare import compare, first_order_difference, load_scenarios
+    from pacing.compare import compare, first_order_difference
+    from pacing.io.scenarios import load_scenarios
 
     base, other, base_label, other_label = load_scenarios(args.base, args.other, args.overrides)
     result = compare(base, other, base_label=base_label, other_label=other_label)

@@ -9,9 +9,11 @@ from pacing.cli._common import CommandError, add_problem_options
 
 def run(args) -> int:
     """Write an HTML report, its figures and the lap schedule into a directory."""
+    from pacing.analysis import analyse
     from pacing.cli._common import clock
     from pacing.io.problems import load_problem
-    from pacing.report import build_report, read_splits, write_report
+    from pacing.io.splits import read_splits
+    from pacing.report import render_analysis, write_report
 
     problem = load_problem(args.problem, args.overrides)
     power = None
@@ -20,12 +22,14 @@ def run(args) -> int:
 
         power = read_power_file(args.power)
     actual = read_splits(args.splits) if args.splits else None
-    report = build_report(
-        problem,
-        power=power,
-        actual=actual,
-        sensitivity=args.sensitivity,
-        continue_with_generic=args.continue_generic,
+    report = render_analysis(
+        analyse(
+            problem,
+            power=power,
+            actual=actual,
+            sensitivity=args.sensitivity,
+            continue_with_generic=args.continue_generic,
+        )
     )
     written = write_report(report, args.out)
     result = report.summary["result"]

@@ -1,0 +1,298 @@
+"""What a report computes: the optimum and its replay check, or the replay of a power file.
+
+:func:`analyse` runs the optimiser or the simulator (and the sensitivities, if asked) and
+returns an :class:`Analysis`: the results a report shows, with what was left out and why.
+The checks are small functions: :func:`replay_optimum` rides an optimum's power through the
+simulator, :func:`agreement` measures how well the two agree, :func:`predicted_times` and
+:func:`split_comparison_rows` set a prediction against ridden :class:`ActualSplits` (as in
+Lukes et al. 2012, Figure 8).
+
+Nothing here reads or writes files or draws: :mod:`pacing.io.splits` reads ridden splits,
+:mod:`pacing.report` renders an :class:`Analysis` and writes the site.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from pacing.ride import Ride
+
+if TYPE_CHECKING:
+    from pacing.optimize import Collocation, OptimalPacing
+    from pacing.problem import Problem
+    from pacing.sensitivity import SensitivityReport
+    from pacing.simulate import SimulationResult
+
+__all__ = [
+    "REPLAY_HOLD_S",
+    "ActualSplits",
+    "Analysis",
+    "agreement",
+    "analyse",
+    "predicted_times",
+    "replay_optimum",
+    "ride_of",
+    "split_comparison_rows",
+]
+
+REPLAY_HOLD_S = 60.0
+"""The optimum's last power is held this long after its finish when it is replayed, so the
+replay can finish even if it is slower [s]."""
+
+
+def ride_of(result: Any, problem: Problem | None = None) -> Ride:
+    """``result`` as a :class:`~pacing.ride.Ride`: itself if it is one.
+
+    A bridge for results that are not yet :class:`~pacing.ride.Ride` objects: a view with the
+    same problem (``problem``, else the result's own), finish, splits, laps, series, warnings
+    and notes.
+
+    Raises
+    ------
+    ValueError
+        If the result does not carry its problem and none is given.
+    """
+    if isinstance(result, Ride):
+        return result
+    problem = problem if problem is not None else getattr(result, "problem", None)
+    if problem is None:
+        raise ValueError(
+            f"a {type(result).__name__} does not carry its problem; pass problem=... to use it"
+        )
+    return Ride(
+        problem=problem,
+        finish_time_s=result.finish_time_s,
+        splits=tuple(result.splits),
+        laps=tuple(getattr(result, "laps", ())),
+        series=result.series,
+        warnings=tuple(result.warnings),
+        notes=tuple(getattr(result, "notes", ())),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Ridden splits
+
+
+@dataclass(frozen=True, eq=False)
+class ActualSplits:
+    """Split times that were ridden: race distance and time from the start, one per split."""
+
+    distance_m: np.ndarray
+    """Race distance of each split [m], increasing."""
+    time_s: np.ndarray
+    """Time from the start at each split [s], increasing."""
+    source: str = ""
+    """Where the times came from (a file name)."""
+
+    def __post_init__(self):
+        d = np.array(self.distance_m, dtype=float)
+        t = np.array(self.time_s, dtype=float)
+        if d.ndim != 1 or d.shape != t.shape or d.size < 1:
+            raise ValueError(
+                f"actual splits need equal-length distance_m and time_s, got {d.shape} and "
+                f"{t.shape}"
+            )
+        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(t))):
+            raise ValueError("actual splits must be finite numbers")
+        if d[0] <= 0 or np.any(np.diff(d) <= 0) or t[0] <= 0 or np.any(np.diff(t) <= 0):
+            raise ValueError("actual splits' distances and times must be positive and increase")
+        d.setflags(write=False)
+        t.setflags(write=False)
+        object.__setattr__(self, "distance_m", d)
+        object.__setattr__(self, "time_s", t)
+
+
+def predicted_times(result: Ride, distances: Any, problem: Problem | None = None) -> np.ndarray:
+    """Predicted time [s] at each race distance [m]; NaN beyond the distance reached.
+
+    Exact at the ride's own splits and finish; elsewhere interpolated linearly in the series
+    (its samples are metres apart, so the error is well below a millisecond).
+
+    Parameters
+    ----------
+    result : Ride
+        The prediction.
+    distances : array_like
+        Race distances [m].
+    problem : Problem, optional
+        The problem ridden, for a result that does not carry it.
+    """
+    ride = ride_of(result, problem)
+    distances = np.asarray(distances, dtype=float)
+    d = np.asarray(ride.series["distance_m"], dtype=float)
+    t = np.asarray(ride.series["time_s"], dtype=float)
+    keep = np.append(np.diff(d) > 0, True)
+    out = np.interp(distances, d[keep], t[keep], right=np.nan)
+    for split in ride.splits:
+        out[np.abs(distances - split.distance_m) < 1e-6] = split.time_s
+    if ride.finish_time_s is not None:
+        out[np.abs(distances - ride.distance_m) < 1e-6] = ride.finish_time_s
+    return out
+
+
+def split_comparison_rows(
+    result: Ride, actual: ActualSplits, problem: Problem | None = None
+) -> list[dict[str, float]]:
+    """Predicted against ridden time at each ridden split.
+
+    Returns rows ``{"distance_m", "actual_s", "predicted_s", "difference_s",
+    "interval_difference_s"}``; differences are predicted minus actual [s] (positive: the
+    model is slower), the interval difference is over the stretch since the previous split.
+    """
+    predicted = predicted_times(result, actual.distance_m, problem)
+    rows, previous = [], 0.0
+    for d, a, p in zip(actual.distance_m, actual.time_s, predicted, strict=True):
+        diff = float(p - a)
+        rows.append(
+            {
+                "distance_m": float(d),
+                "actual_s": float(a),
+                "predicted_s": float(p),
+                "difference_s": diff,
+                "interval_difference_s": diff - previous,
+            }
+        )
+        previous = diff if math.isfinite(diff) else previous
+    return rows
+
+
+# --------------------------------------------------------------------------------------------
+# The optimum replayed
+
+
+def replay_optimum(optimum: OptimalPacing, **simulate_options: Any) -> SimulationResult:
+    """Ride an optimum's power against time through :func:`pacing.simulate.simulate`.
+
+    The last power is held for :data:`REPLAY_HOLD_S` after the optimum's finish, so a replay
+    that is a little slower still finishes. ``simulate_options`` go to ``simulate``.
+    """
+    from pacing.io.power import PowerProfile  # the profiles' home until they join the core
+    from pacing.simulate import simulate
+
+    t, p = optimum.power_against_time()
+    t = np.append(np.asarray(t, dtype=float), t[-1] + REPLAY_HOLD_S)
+    p = np.append(np.asarray(p, dtype=float), p[-1])
+    profile = PowerProfile.from_points(t, p, source="optimal pacing")
+    return simulate(optimum.problem, profile, **simulate_options)
+
+
+def agreement(optimum: Ride, replay: Ride) -> dict[str, float]:
+    """How well a replay of the optimum agrees with it.
+
+    Returns ``optimum_s`` and ``replay_s`` (finish times [s], NaN if the replay does not
+    finish), ``difference_s`` (replay minus optimum) and ``max_split_difference_s`` (the
+    largest difference at the optimum's splits) [s].
+    """
+    optimum = ride_of(optimum)
+    distance = np.array([s.distance_m for s in optimum.splits])
+    reference = np.array([s.time_s for s in optimum.splits])
+    diff = predicted_times(replay, distance, optimum.problem) - reference
+    finished = replay.finish_time_s is not None
+    return {
+        "optimum_s": optimum.finish_time_s,
+        "replay_s": replay.finish_time_s if finished else math.nan,
+        "difference_s": replay.finish_time_s - optimum.finish_time_s if finished else math.nan,
+        "max_split_difference_s": float(np.nanmax(np.abs(diff))) if diff.size else math.nan,
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# Everything a report needs
+
+
+@dataclass(frozen=True, eq=False)
+class Analysis:
+    """The results a report shows, and what was left out of it."""
+
+    problem: Problem
+    """The race."""
+    result: Ride
+    """The ride reported: the optimum, or the replay of a power file."""
+    replay: SimulationResult | None = None
+    """With an optimum: its replay through the simulator (:func:`replay_optimum`)."""
+    actual: ActualSplits | None = None
+    """Ridden splits to compare with the prediction."""
+    sensitivity: SensitivityReport | None = None
+    """The ranking of parameters, if asked for and computed."""
+    notes: tuple[str, ...] = ()
+    """What the analysis left out and why, in sentences."""
+
+    def agreement(self) -> dict[str, float] | None:
+        """:func:`agreement` of the optimum and its replay; None without a replay."""
+        return None if self.replay is None else agreement(self.result, self.replay)
+
+    def split_rows(self) -> list[dict[str, float]] | None:
+        """:func:`split_comparison_rows` for the ridden splits; None without them."""
+        if self.actual is None:
+            return None
+        return split_comparison_rows(self.result, self.actual, self.problem)
+
+
+def _replay_sensitivities(problem, power, result, continue_with_generic) -> tuple[Any, list]:
+    """The sensitivities of a replayed power file, or why they are left out."""
+    from pacing.sensitivity import simulation_sensitivities
+
+    if continue_with_generic and power.end_s < (result.time_reached_s or 0):
+        return None, [
+            "sensitivities left out: the power file ends before the finish (they are taken "
+            "for the file's own power only)"
+        ]
+    if not result.finished:
+        return None, ["sensitivities left out: the ride does not finish"]
+    return simulation_sensitivities(problem, power), []
+
+
+def analyse(
+    problem: Problem,
+    *,
+    power: Any = None,
+    actual: ActualSplits | None = None,
+    sensitivity: bool = False,
+    method: Collocation | None = None,
+    continue_with_generic: bool = False,
+) -> Analysis:
+    """Compute what a report needs.
+
+    Without ``power``, the optimum (:class:`pacing.optimize.PacingOptimizer`) and its replay
+    through the simulator as a check; with ``power`` (a power profile), the replay of that
+    profile.
+
+    Parameters
+    ----------
+    problem : Problem
+        The race.
+    power : PowerProfile, optional
+        A measured power profile to replay instead of optimising.
+    actual : ActualSplits, optional
+        Ridden splits to compare with the prediction.
+    sensitivity : bool
+        Add the ranking of parameters (:mod:`pacing.sensitivity`): of the optimum
+        (re-pacing for every change) or of the replayed profile (the same watts).
+    method : pacing.optimize.Collocation, optional
+        Discretisation for the optimum.
+    continue_with_generic : bool
+        With ``power``: ride on with the generic profile if the profile ends early.
+    """
+    ranking, notes, replay = None, [], None
+    if power is None:
+        from pacing.optimize import PacingOptimizer
+
+        optimizer = PacingOptimizer(problem, method)
+        result = optimizer.solve()
+        replay = replay_optimum(result)
+        if sensitivity:
+            from pacing.sensitivity import optimum_sensitivities
+
+            ranking = optimum_sensitivities(problem, optimizer)
+    else:
+        from pacing.simulate import simulate
+
+        result = simulate(problem, power, continue_with_generic=continue_with_generic)
+        if sensitivity:
+            ranking, notes = _replay_sensitivities(problem, power, result, continue_with_generic)
+    return Analysis(problem, result, replay, actual, ranking, tuple(notes))

@@ -1,0 +1,164 @@
+"""The sections of the report page, one small function each: results in, HTML out."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from pacing.analysis import Analysis, ride_of
+from pacing.optimize import OptimalPacing
+from pacing.problem import Problem
+from pacing.report._html import escape, key_value_table, number
+from pacing.ride import Ride, clock
+from pacing.simulate import SimulationResult
+
+__all__ = [
+    "inputs_section",
+    "notes_section",
+    "replay_section",
+    "result_section",
+    "sensitivity_section",
+    "splits_section",
+]
+
+
+def _procedure_facts(result: Ride) -> list[tuple[str, str]]:
+    """What the optimiser or the simulator did, as table rows."""
+    if isinstance(result, OptimalPacing):
+        s = result.solver
+        return [("solver", f"{s.status} in {s.iterations} iterations, {s.wall_s:.1f} s")]
+    if not isinstance(result, SimulationResult):
+        return []
+    facts = [
+        ("power", str(result.power_source)),
+        ("procedure", f"{result.mode}, {result.dt_s:g} s steps"),
+    ]
+    if result.clipped_time_s > 0:
+        facts.append(
+            ("pedalling limit", f"cut the requested power for {result.clipped_time_s:.2f} s")
+        )
+    return facts
+
+
+def result_section(result: Ride, problem: Problem) -> str:
+    """The "Result" section: event, finish, mean power, lowest W' and the procedure."""
+    ride = ride_of(result, problem)
+    finish = ride.finish_time_s
+    start = "standing start" if problem.event.standing_start else "flying start"
+    low = float(np.min(np.asarray(ride.series["w_prime_balance_j"])))
+    low = 0.0 if abs(low) < 0.5 else low  # no "-0 J"
+    facts = [
+        ("event", f"{problem.event.distance_m:g} m, {start}"),
+        ("finish", f"{clock(finish)} ({finish:.3f} s)" if finish is not None else "not finished"),
+        ("mean power", f"{ride.mean_power_w:.0f} W"),
+        ("lowest W' balance", f"{low:,.0f} J of {problem.rider.w_prime_j:,.0f} J"),
+        *_procedure_facts(result),
+    ]
+    return "<h2>Result</h2>" + key_value_table(facts)
+
+
+def inputs_section(problem: Problem) -> str:
+    """The "Inputs" section: rider, bike, air and velodrome."""
+    r, b, e, v = problem.rider, problem.bike, problem.environment, problem.velodrome
+    inputs = [
+        (
+            "rider",
+            f"{r.mass_kg:g} kg, CdA {r.drag_area_m2:.4f} m², CP {r.cp_w:g} W, "
+            f"W' {r.w_prime_j:,.0f} J, peak {r.peak_power_w:g} W at {r.optimal_cadence_rpm:g} rpm",
+        ),
+        (
+            "bike",
+            f"{b.mass_kg:g} kg, {b.chainring_teeth}x{b.sprocket_teeth} "
+            f"({b.gear_inches:.1f} in, {b.development_m:.2f} m), efficiency {b.efficiency:.4f}, "
+            f"rolling resistance {b.rolling_resistance:g}",
+        ),
+        (
+            "air",
+            f"{e.temperature_c:g} °C, {e.air_pressure_pa:,.0f} Pa, "
+            f"{e.relative_humidity_pct:g} % RH: density {e.air_density:.4f} kg/m³",
+        ),
+        (
+            "velodrome",
+            f"{v.name}: {v.lap_length_m:g} m, bends {v.bend_radius_m:g} m radius, "
+            f"banking {v.straight_banking_deg:g}-{v.bend_banking_deg:g}°",
+        ),
+    ]
+    return "<h2>Inputs</h2>" + key_value_table(inputs)
+
+
+def replay_section(agree: dict[str, float]) -> str:
+    """The check that the optimum, replayed by the simulator, finishes at its own time."""
+    good = abs(agree["difference_s"]) < 0.05
+    return (
+        "<h2>Check: the optimum replayed by the simulator</h2>"
+        "<p>The optimal power against time was ridden through the forward simulator (time "
+        "steps, RK4), an integration independent of the optimiser's collocation. "
+        f'<span class="{"ok" if good else "warn"}">Replay finish '
+        f"{escape(clock(agree['replay_s']))}, optimum "
+        f"{escape(clock(agree['optimum_s']))}: {agree['difference_s'] * 1000:+.1f} ms; "
+        f"largest half-lap difference {agree['max_split_difference_s'] * 1000:.1f} ms."
+        "</span></p>"
+    )
+
+
+def _split_verdict(final: dict[str, float], who: str) -> str:
+    if not math.isfinite(final["difference_s"]):
+        return f"The {who} does not reach the last split ({final['distance_m']:g} m)."
+    way = "slower" if final["difference_s"] > 0 else "faster"
+    return (
+        f"At {final['distance_m']:g} m the {who} is {abs(final['difference_s']):.2f} s {way} "
+        "than the ride."
+    )
+
+
+def splits_section(rows: list[dict[str, float]], source: str, who: str) -> str:
+    """Predicted against ridden splits: a verdict and the table (``who`` names the model)."""
+    body = "".join(
+        f"<tr><td>{row['distance_m']:g}</td><td>{clock(row['actual_s'], 2)}</td>"
+        f"<td>{clock(row['predicted_s'], 2)}</td>"
+        f"<td>{number(row['difference_s'], 2)}</td>"
+        f"<td>{number(row['interval_difference_s'], 2)}</td></tr>"
+        for row in rows
+    )
+    return (
+        "<h2>Predicted against ridden splits</h2>"
+        f"<p>{len(rows)} splits from {escape(source or 'the splits file')}. "
+        f"{escape(_split_verdict(rows[-1], who))}</p>"
+        "<table><thead><tr><th>distance [m]</th><th>ridden</th><th>predicted</th>"
+        "<th>difference [s]</th><th>over the interval [s]</th></tr></thead>"
+        f"<tbody>{body}</tbody></table>"
+    )
+
+
+def sensitivity_section(sensitivity: Any) -> str:
+    """The ranking of parameters by seconds per practical step, largest first."""
+    ranked = sorted(sensitivity.rows, key=lambda x: abs(x.seconds_per_step), reverse=True)
+    body = "".join(
+        f'<tr><td class="text">{escape(x.label)}</td><td>{x.value:g} {escape(x.unit)}</td>'
+        f"<td>{escape(x.step_text)}</td><td>{x.seconds_per_step:+.3f}</td></tr>"
+        for x in ranked
+    )
+    return (
+        "<h2>What each parameter is worth</h2>"
+        f"<p>Method: {escape(sensitivity.method)}.</p>"
+        '<table><thead><tr><th class="text">parameter</th><th>value</th><th>step</th>'
+        f"<th>seconds per step</th></tr></thead><tbody>{body}</tbody></table>"
+    )
+
+
+def notes_section(analysis: Analysis) -> str:
+    """Warnings (the ride's and its replay's), then notes (the ride's and the analysis's).
+
+    Each appears once; empty if there are none.
+    """
+    warnings = list(analysis.result.warnings)
+    if analysis.replay is not None:
+        warnings += [f"replay: {w}" for w in analysis.replay.warnings]
+    notes = list(ride_of(analysis.result, analysis.problem).notes) + list(analysis.notes)
+    if not warnings and not notes:
+        return ""
+    items = [f'<li class="warn">{escape(w)}</li>' for w in warnings]
+    items += [f"<li>{escape(n)}</li>" for n in notes]
+    return "<h2>Warnings and notes</h2><ul>" + "".join(items) + "</ul>"
