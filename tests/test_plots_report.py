@@ -5,6 +5,9 @@ import csv
 import io
 import json
 import math
+import re
+import subprocess
+import sys
 from html.parser import HTMLParser
 from types import SimpleNamespace
 
@@ -14,12 +17,14 @@ import numpy as np
 import pytest
 
 from pacing import analysis, plots, report
+from pacing import compare as compare_module
 from pacing.cli import main
 from pacing.compare import compare, first_order_difference, problem_changes
 from pacing.io import splits as splits_io
 from pacing.io.scenarios import load_scenarios
 from pacing.optimize import PacingOptimizer
-from pacing.problem import Problem
+from pacing.problem import Problem, with_value
+from pacing.ride import Ride
 from pacing.simulate import simulate
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -467,3 +472,101 @@ def test_problem_changes_lists_derived_quantities():
     keys = [key for key, _, _ in problem_changes(base, other)]
     assert "environment.altitude_m" in keys and "environment.air_pressure_pa" in keys
     assert problem_changes(base, base) == ()
+
+
+# --------------------------------------------------------------------------------------------
+# Any Ride, and broken input
+
+
+def _as_plain_ride(ride, **changes):
+    """The simulated ride as a plain Ride (not a SimulationResult), with ``changes``."""
+    fields = {
+        "problem": Problem(),
+        "finish_time_s": ride.finish_time_s,
+        "splits": ride.splits,
+        "laps": ride.laps,
+        "series": dict(ride.series),
+        "warnings": (),
+        "notes": (),
+    }
+    return Ride(**{**fields, **changes})
+
+
+def test_a_plain_ride_is_plotted_with_its_own_problem(ride):
+    fig = plots.power_speed_figure(_as_plain_ride(ride))
+    assert fig.axes[0].get_title().startswith("default (ride): power and speed")
+    assert report.schedule_rows(_as_plain_ride(ride))[-1]["cumulative_s"] == ride.finish_time_s
+
+
+def test_report_keeps_the_callers_notes_and_lists_each_warning_once(ride):
+    slip = "tyre slips at s = 112 m: side/normal force 1.08 &gt; 0.9"  # '>' as HTML writes it
+    own = "power: a hand-made profile"
+    left_out = "sensitivities left out: the ride does not finish"
+    plain = _as_plain_ride(ride, warnings=(slip.replace("&gt;", ">"),), notes=(own,))
+    page = report.render_report(Problem(), plain, notes=[left_out]).html
+    assert page.count(slip) == 1 and f'<li class="warn">{slip}</li>' in page
+    assert page.count(own) == 1 and f"<li>{own}</li>" in page
+    assert page.count(left_out) == 1 and f"<li>{left_out}</li>" in page
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("power_w", 1e300, "cannot plot power_w: 1e+300 W is beyond"),
+        ("speed_wheel_mps", math.inf, "cannot plot speed_wheel_mps: 1 of its values are not"),
+        ("w_prime_balance_j", math.nan, "cannot plot w_prime_balance_j: 1 of its values"),
+    ],
+)
+@pytest.mark.parametrize("draw", [plots.simulation_figure, plots.ride_figure, plots.lap_figure])
+def test_plots_refuse_broken_series_in_one_line(ride, draw, name, value, message):
+    series = dict(ride.series)
+    series[name] = np.array(series[name], dtype=float)
+    series[name][len(series[name]) // 2] = value
+    with pytest.raises(ValueError, match=re.escape(message)) as info:
+        draw(_as_plain_ride(ride, series=series))
+    assert "\n" not in str(info.value)
+
+
+def test_importing_plots_leaves_the_backend_alone():
+    # A notebook's backend is its own: importing the figures selects none and needs no pyplot.
+    code = (
+        "import sys, matplotlib; matplotlib.use('svg'); import pacing.plots, pacing.report; "
+        "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend(); "
+        "assert 'matplotlib.pyplot' not in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_a_split_cell_longer_than_the_csv_limit_is_a_one_line_error(capsys, tmp_path):
+    huge = "1" * 200_000  # beyond the csv module's 131,072-character field limit
+    with pytest.raises(ValueError, match=r"s\.csv, line 3: not a CSV line") as info:
+        splits_io.parse_splits(f"distance_m,time_s\n250,21.5\n500,{huge}\n", "s.csv")
+    assert "\n" not in str(info.value) and len(str(info.value)) < 200
+    # Below the limit the cell is read, refused as a number, and the message stays short.
+    with pytest.raises(ValueError, match=r"s\.csv, line 2: expected a distance") as info:
+        splits_io.parse_splits(f"distance_m,time_s\n250,{'x' * 100_000}\n", "s.csv")
+    assert len(str(info.value)) < 200
+    path = tmp_path / "long.csv"
+    path.write_text(f"distance_m,time_s\n250,{huge}\n")
+    status, _, err = run(capsys, "report", "--out", str(tmp_path / "x"), "--splits", str(path))
+    assert status == 2 and "long.csv, line 2: not a CSV line" in err and err.count("\n") == 1
+
+
+def test_simulate_plot_of_absurd_power_is_bad_input(capsys, tmp_path):
+    power = tmp_path / "absurd.csv"
+    power.write_text("time_s,power_w\n0,1e300\n300,1e300\n")
+    status, _, err = run(
+        capsys, "simulate", "--paper", "--power", str(power), "--plot", str(tmp_path / "p.png")
+    )
+    assert status == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "p.png").exists()
+
+
+def test_with_value_is_the_one_way_to_change_a_value():
+    changed = with_value(Problem(), "rider.cda_m2", 0.18)
+    assert changed.rider.cda_m2 == 0.18 and Problem().rider.cda_m2 == 0.19
+    assert compare_module.with_value is with_value
+    with pytest.raises(ValueError, match=r"unknown key 'rider\.cda'"):
+        with_value(Problem(), "rider.cda", 0.18)
+    with pytest.raises(ValueError, match="unknown section 'ryder'"):
+        with_value(Problem(), "ryder.cda_m2", 0.18)
