@@ -49,7 +49,8 @@ def ride_of(result: Any, problem: Problem | None = None) -> Ride:
 
     A bridge for results that are not yet :class:`~pacing.ride.Ride` objects: a view with the
     same problem (``problem``, else the result's own), finish, splits, laps, series, warnings
-    and notes.
+    and notes. It is the one place that guesses what a result has; once every result is a
+    Ride it returns its argument.
 
     Raises
     ------
