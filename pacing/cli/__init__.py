@@ -1,37 +1,51 @@
 """The ``pacing`` command: a thin layer that parses, calls the library and prints.
 
-Each sub-command lives in its own module with ``register(sub)`` and ``run(args)``. Bad input
-is reported as one line on stderr with exit status 2; a solve or simulation that runs but
-fails exits with status 1.
+Each sub-command lives in its own module with ``register(sub)`` and ``run(args)``; ``run``
+raises and never prints errors. :func:`main` is the one boundary that turns what was raised
+into an exit status (see :mod:`pacing.cli._boundary`):
+
+- 0 done; 1 the ride did not reach the finish or the solve failed; 2 bad input, one line on
+  stderr; 130 interrupted (``pacing: interrupted``); 141 the reader of stdout went away;
+- an unexpected exception (a bug) exits 1 with one ``pacing: internal error: ...`` line.
+
+This module and the sub-command modules import only the standard library at their top level:
+numpy, CasADi and matplotlib load inside ``run``, inside the boundary, so that a Ctrl-C while
+they load is reported like any other.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 import warnings
 
 from pacing import __version__
 from pacing.cli import compare, optimize, report, sensitivity, simulate, track
+from pacing.cli._boundary import outcome, say
 from pacing.cli._common import (
     EXIT_BAD_INPUT,
+    EXIT_BROKEN_PIPE,
     EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    ArgumentParser,
     CommandError,
     add_problem_options,
     clock,
-    show_warning,
+    one_line,
 )
+from pacing.cli._paths import check_paths
 
 COMMANDS = (track, simulate, optimize, sensitivity, report, compare)
 """Sub-command modules, in the order ``pacing --help`` lists them."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``pacing`` command."""
-    parser = argparse.ArgumentParser(
+def build_parser() -> ArgumentParser:
+    """The argument parser of the ``pacing`` command (its errors raise CommandError)."""
+    parser = ArgumentParser(
         prog="pacing",
         description="Optimal pacing and simulation of track-cycling pursuits "
         "(Lukes, Hart & Haake 2012 model).",
+        epilog="Exit status: 0 done, 1 the ride or solve did not get there, 2 bad input "
+        "(one line on stderr), 130 interrupted.",
     )
     parser.add_argument("--version", action="version", version=f"pacing {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -40,30 +54,54 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the ``pacing`` command; returns the exit status."""
+def _run(argv: list[str] | None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        with warnings.catch_warnings():
-            # Every warning the library raises becomes one "pacing: warning:" line.
-            warnings.simplefilter("always")
-            warnings.showwarning = show_warning
-            return args.func(args)
-    except CommandError as exc:
-        print(f"pacing: error: {exc}", file=sys.stderr)
-        return exc.status
-    except (ValueError, OSError) as exc:
-        print(f"pacing: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("pacing: interrupted", file=sys.stderr)
-        return 130
+        args, extra = parser.parse_known_args(argv)
+    except SystemExit as exc:  # --help and --version (errors raise CommandError instead)
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    if extra:
+        raise CommandError(
+            f"unrecognized arguments: {' '.join(extra)} (see pacing {args.command} --help)",
+            EXIT_BAD_INPUT,
+        )
+    check_paths(args)
+    return args.func(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``pacing`` command and return its exit status; never raises.
+
+    Warnings are collected while the command runs and printed at its end, one
+    ``pacing: warning:`` line each (repeats once), unless the input is refused (exit 2: the
+    error is then the only line on stderr).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``pacing``; default ``sys.argv[1:]``.
+    """
+    message = None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            status = _run(argv)
+        except (KeyboardInterrupt, Exception) as exc:
+            status, message = outcome(exc)
+    if status != EXIT_BAD_INPUT:
+        for text in dict.fromkeys(one_line(w.message) for w in caught):
+            say(f"pacing: warning: {text}")
+    if message:
+        say(message)
+    return status
 
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_BROKEN_PIPE",
     "EXIT_FAILED",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
     "CommandError",
     "add_problem_options",
     "build_parser",

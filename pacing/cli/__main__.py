@@ -1,7 +1,6 @@
-"""``python -m pacing.cli``."""
+"""``python -m pacing.cli``: the ``pacing`` command, as ``python -m pacing``."""
 
-import sys
+import runpy
 
-from pacing.cli import main
-
-sys.exit(main())
+if __name__ == "__main__":
+    runpy.run_module("pacing", run_name="__main__", alter_sys=True)

@@ -1,24 +1,40 @@
-"""Shared pieces of the ``pacing`` sub-commands: errors, problem options, formatting."""
+"""Shared pieces of the ``pacing`` sub-commands: exit codes, errors, options, formatting.
+
+Nothing here imports numpy, CasADi or matplotlib at module level: ``import pacing.cli`` must
+stay light so that a Ctrl-C while the heavy libraries load falls inside
+:func:`pacing.cli.main`'s error boundary.
+"""
 
 from __future__ import annotations
 
 import argparse
-import sys
-
-from pacing.io.results import clock
+import re
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_BROKEN_PIPE",
     "EXIT_FAILED",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "ArgumentParser",
     "CommandError",
     "add_problem_options",
     "clock",
+    "one_line",
     "print_problem_header",
-    "show_warning",
+    "unfinished_ride",
 ]
 
-EXIT_BAD_INPUT = 2
+EXIT_OK = 0
+"""The command did what was asked."""
 EXIT_FAILED = 1
+"""The ride did not reach the finish, or the solve did not converge (or a bug: see main)."""
+EXIT_BAD_INPUT = 2
+"""The input was refused: one line on stderr says which and why."""
+EXIT_INTERRUPTED = 130
+"""Ctrl-C (128 + SIGINT, as a shell reports it)."""
+EXIT_BROKEN_PIPE = 141
+"""The reader of standard output went away (128 + SIGPIPE, as ``cat`` would exit)."""
 
 
 class CommandError(Exception):
@@ -29,11 +45,49 @@ class CommandError(Exception):
         self.status = status
 
 
-def show_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"pacing: warning: {message}", file=sys.stderr)
+class ArgumentParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (the usage is for ``--help``)."""
+
+    def error(self, message: str):
+        """Raise the parse error as bad input instead of printing the usage and exiting."""
+        raise CommandError(f"{message} (see {self.prog} --help)", EXIT_BAD_INPUT)
+
+
+_LINE_BREAKS = re.compile(r"\s*[\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]+\s*")
+"""Every character :meth:`str.splitlines` breaks at, with the white space around it."""
+
+
+def one_line(text: object) -> str:
+    """``text`` as one line: every run of white space holding a line break becomes a space."""
+    return _LINE_BREAKS.sub(" ", str(text)).strip()
+
+
+def clock(seconds: float | None, decimals: int = 3) -> str:
+    """``m:ss.sss`` for a time in seconds (see :func:`pacing.io.results.clock`)."""
+    from pacing.io.results import clock as io_clock
+
+    return io_clock(seconds, decimals)
+
+
+def unfinished_ride(result, hint: str) -> CommandError:
+    """The error (exit status 1) of a replay that ended before the finish.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The unfinished replay: ``distance_reached_m`` and ``distance_m`` [m].
+    hint : str
+        What to do about it, shown in parentheses.
+    """
+    return CommandError(
+        f"the ride ends after {result.distance_reached_m:,.1f} m of "
+        f"{result.distance_m:,.0f} m ({hint})",
+        EXIT_FAILED,
+    )
 
 
 def add_problem_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--problem FILE`` and the repeatable ``--set KEY=VALUE``."""
     parser.add_argument(
         "--problem",
         metavar="FILE",
@@ -50,6 +104,7 @@ def add_problem_options(parser: argparse.ArgumentParser) -> None:
 
 
 def print_problem_header(problem) -> None:
+    """Print the problem's rider, bike and air in four lines."""
     r, b, e, v = problem.rider, problem.bike, problem.environment, problem.velodrome
     print(
         f"Problem {problem.name}: {problem.event.distance_m:g} m "

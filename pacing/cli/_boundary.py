@@ -1,0 +1,147 @@
+"""The command's error boundary: each exception class becomes one exit status and one line.
+
+:func:`outcome` is the only place where the ``pacing`` command turns an exception into an
+exit status; the sub-commands raise and never print errors themselves. The classes, first
+match wins:
+
+==========================  ======  ==========================================================
+exception                   status  on stderr
+==========================  ======  ==========================================================
+BrokenPipeError             141     nothing (the reader of stdout went away, as in ``| head``)
+KeyboardInterrupt           130     ``pacing: interrupted``
+CommandError                its own ``pacing: error: <message>``
+MemoryError                 1       ``pacing: error: out of memory ...``
+RecursionError              2       ``pacing: error: input nested too deeply ...``
+csv.Error                   2       ``pacing: error: CSV file not readable: <message>``
+ValueError, TypeError,      2       ``pacing: error: <message>``
+OSError, OverflowError
+any other Exception (a bug) 1       ``pacing: internal error: <Class>: <message> (...)``
+==========================  ======  ==========================================================
+
+Messages are folded to one line. With ``PACING_TRACEBACK=1`` in the environment the traceback
+of a bad-input or internal error is printed first, for debugging.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import os
+import sys
+import traceback
+from collections.abc import Callable
+
+from pacing.cli._common import (
+    EXIT_BAD_INPUT,
+    EXIT_BROKEN_PIPE,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    CommandError,
+    one_line,
+)
+
+__all__ = ["BAD_INPUT_ERRORS", "outcome", "say", "silence_stdout"]
+
+BAD_INPUT_ERRORS = (ValueError, TypeError, OSError, OverflowError)
+"""Exceptions that mean the input was refused (UnicodeError and TOML errors are ValueErrors)."""
+
+TRACEBACK_VARIABLE = "PACING_TRACEBACK"
+"""Environment variable that, set to 1, prints the traceback of an error before its line."""
+
+
+def say(line: str) -> None:
+    """Print one line on stderr; a closed stderr is ignored (there is no one left to tell)."""
+    with contextlib.suppress(OSError, ValueError):
+        print(line, file=sys.stderr, flush=True)
+
+
+def silence_stdout() -> None:
+    """Point stdout at the null device, so that flushing it at exit cannot fail again.
+
+    This is what the Python documentation recommends for SIGPIPE ("Note on SIGPIPE" in the
+    :mod:`signal` module's documentation).
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (AttributeError, OSError, ValueError):
+        pass  # stdout is no file descriptor (captured in-process): nothing to flush at exit
+
+
+def _message(exc: BaseException) -> str:
+    text = one_line(exc)
+    return text or type(exc).__name__
+
+
+def _os_error(exc: OSError) -> str:
+    if exc.filename is not None and exc.strerror:
+        return one_line(f"{exc.filename}: {exc.strerror}")
+    return _message(exc)
+
+
+def _broken_pipe(exc: BaseException) -> tuple[int, str | None]:
+    silence_stdout()
+    return EXIT_BROKEN_PIPE, None
+
+
+def _interrupted(exc: BaseException) -> tuple[int, str | None]:
+    return EXIT_INTERRUPTED, "pacing: interrupted"
+
+
+def _command_error(exc: BaseException) -> tuple[int, str | None]:
+    return exc.status, f"pacing: error: {_message(exc)}"
+
+
+def _out_of_memory(exc: BaseException) -> tuple[int, str | None]:
+    return EXIT_FAILED, "pacing: error: out of memory (a smaller problem or step may fit)"
+
+
+def _too_deep(exc: BaseException) -> tuple[int, str | None]:
+    return EXIT_BAD_INPUT, f"pacing: error: input nested too deeply to read ({_message(exc)})"
+
+
+def _csv_error(exc: BaseException) -> tuple[int, str | None]:
+    return EXIT_BAD_INPUT, f"pacing: error: CSV file not readable: {_message(exc)}"
+
+
+def _bad_input(exc: BaseException) -> tuple[int, str | None]:
+    text = _os_error(exc) if isinstance(exc, OSError) else _message(exc)
+    return EXIT_BAD_INPUT, f"pacing: error: {text}"
+
+
+def _internal(exc: BaseException) -> tuple[int, str | None]:
+    return EXIT_FAILED, (
+        f"pacing: internal error: {type(exc).__name__}: {_message(exc)} "
+        f"(run with {TRACEBACK_VARIABLE}=1 for details)"
+    )
+
+
+HANDLERS: tuple[tuple[type[BaseException] | tuple[type[BaseException], ...], Callable], ...] = (
+    (BrokenPipeError, _broken_pipe),
+    (KeyboardInterrupt, _interrupted),
+    (CommandError, _command_error),
+    (MemoryError, _out_of_memory),
+    (RecursionError, _too_deep),
+    (csv.Error, _csv_error),
+    (BAD_INPUT_ERRORS, _bad_input),
+    (Exception, _internal),
+)
+"""One handler per exception class, in the order they are tried."""
+
+_QUIET = (BrokenPipeError, KeyboardInterrupt, CommandError)
+
+
+def outcome(exc: BaseException) -> tuple[int, str | None]:
+    """The exit status for an exception and the one line to print for it (None: nothing).
+
+    Parameters
+    ----------
+    exc : BaseException
+        What the sub-command raised (KeyboardInterrupt or an Exception).
+    """
+    if os.environ.get(TRACEBACK_VARIABLE) == "1" and not isinstance(exc, _QUIET):
+        traceback.print_exception(exc, file=sys.stderr)
+    for classes, handler in HANDLERS:
+        if isinstance(exc, classes):
+            return handler(exc)
+    raise exc  # SystemExit and GeneratorExit are not errors of the command
