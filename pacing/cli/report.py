@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from pacing.cli._common import CommandError, add_problem_options
+from pacing.cli._common import CommandError, add_problem_options, unfinished_ride
 
 
 def run(args) -> int:
@@ -61,10 +61,7 @@ def run(args) -> int:
     if hasattr(result, "solver") and not result.success:
         raise CommandError(f"optimisation failed: {result.solver.status} (report written)")
     if not hasattr(result, "solver") and not result.finished:
-        raise CommandError(
-            f"the ride ends after {result.distance_reached_m:,.1f} m of "
-            f"{result.distance_m:,.0f} m (report written; --continue-generic rides on)"
-        )
+        raise unfinished_ride(result, "report written; --continue-generic rides on")
     return 0
 
 

@@ -6,21 +6,17 @@ with it those of the replayed power file.
 
 from __future__ import annotations
 
-from pacing.cli._common import CommandError, add_problem_options
+from pacing.cli._common import CommandError, add_problem_options, unfinished_ride
 
 
 def run(args) -> int:
     """Print the finish time's sensitivities to every parameter, ranked by effect."""
     from pacing.io.problems import load_problem
-    from pacing.sensitivity import optimum_sensitivities, simulation_sensitivities
+    from pacing.sensitivity import optimum_sensitivities
 
     problem = load_problem(args.problem, args.overrides)
     if args.power:
-        from pacing.io.power import read_power_file
-
-        report = simulation_sensitivities(
-            problem, read_power_file(args.power), continue_with_generic=args.continue_generic
-        )
+        report = _replay_sensitivities(problem, args.power, args.continue_generic)
     else:
         try:
             report = optimum_sensitivities(problem)
@@ -40,6 +36,28 @@ def run(args) -> int:
 
         print(f"  wrote {plots.save(plots.sensitivity_figure(report), args.plot)}")
     return 0
+
+
+def _replay_sensitivities(problem, path: str, continue_generic: bool):
+    """Sensitivities of a power file's replay; a replay that ends early exits 1, as simulate.
+
+    The replay is run first at the sensitivities' own step, so that an unfinished ride is
+    told apart from bad input (the library raises a ValueError for both).
+    """
+    from pacing.io.power import read_power_file
+    from pacing.sensitivity import GRADIENT_DT_S, simulation_sensitivities
+    from pacing.simulate import simulate
+
+    power = read_power_file(path)
+    replay = simulate(problem, power, dt=GRADIENT_DT_S, continue_with_generic=continue_generic)
+    if not replay.finished:
+        hint = "no finish time to differentiate" + (
+            "" if continue_generic else "; --continue-generic rides on"
+        )
+        raise unfinished_ride(replay, hint)
+    return simulation_sensitivities(
+        problem, power, dt=GRADIENT_DT_S, continue_with_generic=continue_generic
+    )
 
 
 def register(sub) -> None:

@@ -2,7 +2,28 @@
 
 from __future__ import annotations
 
-from pacing.cli._common import CommandError, add_problem_options, clock
+import argparse
+import math
+
+from pacing.cli._common import add_problem_options, clock, unfinished_ride
+
+DT_RANGE_S = (0.001, 1.0)
+"""Time steps ``--dt`` accepts [s]: below 1 ms a 4 km ride takes minutes and gigabytes."""
+
+
+def time_step(text: str) -> float:
+    """Parse ``--dt``: a time step in :data:`DT_RANGE_S` [s]."""
+    low, high = DT_RANGE_S
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and low <= value <= high):
+        raise argparse.ArgumentTypeError(
+            f"{text} s is outside [{low:g}, {high:g}] s (smaller steps take minutes and "
+            "gigabytes; the default is 0.05 s)"
+        )
+    return value
 
 
 def run(args) -> int:
@@ -92,11 +113,7 @@ def run(args) -> int:
 
         print(f"  wrote {plots.save(plots.simulation_figure(result, problem), args.plot)}")
     if not result.finished:
-        raise CommandError(
-            f"the ride ends after {result.distance_reached_m:,.1f} m of "
-            f"{result.distance_m:,.0f} m (use --continue-generic to ride on with the generic "
-            f"profile)"
-        )
+        raise unfinished_ride(result, "use --continue-generic to ride on with the generic profile")
     return 0
 
 
@@ -128,9 +145,9 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--dt",
-        type=float,
+        type=time_step,
         metavar="S",
-        help="time step [s] (default 0.05, RK4 or the paper's explicit steps)",
+        help="time step [s], 0.001 to 1 (default 0.05, RK4 or the paper's explicit steps)",
     )
     p.add_argument("--json", metavar="OUT", help="write the result as JSON")
     p.add_argument("--csv", metavar="OUT", help="write the time series as CSV (every 0.1 s)")

@@ -2,17 +2,49 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from pacing.cli._common import add_problem_options
+
+
+def _velodrome(args):
+    """The velodrome to show: ``--velodrome``, or the problem's, with the ``--set`` changes.
+
+    Raises
+    ------
+    ValueError
+        If both ``--velodrome`` and ``--problem`` are given, a ``--set`` key is not a
+        ``velodrome.*`` key (nothing else changes a track), or a changed value is out of range.
+    """
+    from pacing.io.problems import apply_overrides, load_problem, load_velodrome
+
+    for item in args.overrides:
+        if not item.strip().startswith("velodrome."):
+            raise ValueError(
+                f"--set {item}: pacing track shows a velodrome; only velodrome.* keys change it"
+            )
+    if not args.velodrome:
+        return load_problem(args.problem, args.overrides).velodrome
+    if args.problem:
+        raise ValueError(
+            f"--velodrome {args.velodrome} and --problem {args.problem}: give one of them "
+            "(the problem's velodrome is its [velodrome] table)"
+        )
+    track = load_velodrome(args.velodrome)
+    if not args.overrides:
+        return track
+    changes = apply_overrides({}, args.overrides, "--set")["velodrome"]
+    if "preset" in changes:
+        raise ValueError("--set velodrome.preset with --velodrome: give the velodrome once")
+    try:
+        return dataclasses.replace(track, **changes)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"--set {' '.join(args.overrides)}: {exc}") from None
 
 
 def run(args) -> int:
     """Print a velodrome's regions and optionally draw it."""
-    from pacing.io.problems import load_problem, load_velodrome
-
-    if args.velodrome:
-        track = load_velodrome(args.velodrome)
-    else:
-        track = load_problem(args.problem, args.overrides).velodrome
+    track = _velodrome(args)
     print(f"Velodrome {track.name}: lap {track.lap_length_m:g} m on the wheel path")
     if track.source:
         print(f"  source: {track.source}")
@@ -37,8 +69,17 @@ def run(args) -> int:
 
 def register(sub) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
-    p = sub.add_parser("track", help="show a velodrome's regions and plan view")
-    p.add_argument("--velodrome", metavar="NAME|FILE", help="built-in velodrome name or TOML")
+    p = sub.add_parser(
+        "track",
+        help="show a velodrome's regions and plan view",
+        description="Shows --velodrome, or else the velodrome of --problem; --set takes "
+        "velodrome.* keys (e.g. --set velodrome.bend_radius_m=23) and applies them to either.",
+    )
+    p.add_argument(
+        "--velodrome",
+        metavar="NAME|FILE",
+        help="built-in velodrome name or TOML file (not with --problem)",
+    )
     add_problem_options(p)
     p.add_argument("--plot", metavar="OUT.png", help="draw the lap to this file")
     p.set_defaults(func=run)
