@@ -36,8 +36,9 @@ __all__ = [
 def problem_changes(base: Problem, other: Problem) -> tuple[tuple[str, Any, Any], ...]:
     """Every ``section.key`` whose value differs, as ``(key, base value, other value)``.
 
-    Derived quantities count too: the drag area when CdA comes from eq. 15, and the air
-    pressure when it comes from the altitude.
+    Derived quantities count too, as plain floats under keys that are not problem-file keys:
+    the drag area (``rider.drag_area_m2``) when CdA comes from eq. 15, and the air pressure
+    (``environment.air_pressure_pa``) when it comes from the altitude.
     """
     changes = []
     for section in SECTIONS:
@@ -49,9 +50,10 @@ def problem_changes(base: Problem, other: Problem) -> tuple[tuple[str, Any, Any]
             if va != vb:
                 changes.append((f"{section}.{f.name}", va, vb))
     keys = {key for key, _, _ in changes}
-    if base.rider.drag_area_m2 != other.rider.drag_area_m2 and "rider.cda_m2" not in keys:
-        changes.append(("rider.drag_area_m2", base.rider.drag_area_m2, other.rider.drag_area_m2))
-    pa, pb = base.environment.air_pressure_pa, other.environment.air_pressure_pa
+    ca, cb = float(base.rider.drag_area_m2), float(other.rider.drag_area_m2)
+    if ca != cb and "rider.cda_m2" not in keys:
+        changes.append(("rider.drag_area_m2", ca, cb))
+    pa, pb = float(base.environment.air_pressure_pa), float(other.environment.air_pressure_pa)
     if pa != pb and "environment.pressure_pa" not in keys:
         changes.append(("environment.air_pressure_pa", pa, pb))
     return tuple(changes)

@@ -2,13 +2,52 @@
 
 from __future__ import annotations
 
+import json
 import math
+import numbers
 
 from pacing.cli._common import CommandError
 
 
 def _row(cells, widths) -> str:
     return "  " + "".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True))
+
+
+DERIVED = {
+    "rider.drag_area_m2": ("drag area CdA used", "m^2", "eq. 15"),
+    "environment.air_pressure_pa": ("air pressure used", "Pa", "eq. 14"),
+}
+"""Derived quantities that :func:`pacing.compare.problem_changes` lists: label, unit, source."""
+
+
+def toml_value(value) -> str:
+    """A problem value as a problem file spells it (``(not set)`` for None)."""
+    if value is None:
+        return "(not set)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, tuple | list):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    return str(value)
+
+
+def _print_changes(changes) -> None:
+    """The problem-file keys that differ, then the derived quantities they change."""
+    if not changes:
+        print("  the two problems are the same")
+    for key, a, b in changes:
+        if key not in DERIVED:
+            print(f"  {key}: {toml_value(a)} -> {toml_value(b)}")
+    for key, a, b in changes:
+        if key in DERIVED:
+            label, unit, source = DERIVED[key]
+            print(f"  so the {label}: {float(a):.6g} -> {float(b):.6g} {unit} ({source})")
 
 
 def run(args) -> int:
@@ -20,11 +59,7 @@ def run(args) -> int:
     result = compare(base, other, base_label=base_label, other_label=other_label)
     print(f"Compare  base: {result.base_label}")
     print(f"        other: {result.other_label}")
-    if result.changes:
-        for key, a, b in result.changes:
-            print(f"  {key}: {a!r} -> {b!r}")
-    else:
-        print("  the two problems are the same")
+    _print_changes(result.changes)
     how = (
         "one optimiser, the other warm-started from the base"
         if result.shared_optimizer
