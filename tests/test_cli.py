@@ -1,10 +1,16 @@
 """The ``pacing`` command, run in-process: output, files written, and one-line errors."""
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from pacing.cli import main
+
+REPO = Path(__file__).resolve().parent.parent
 
 
 def run(capsys, *argv):
@@ -79,3 +85,359 @@ def test_failed_solve_exits_1(capsys, tmp_path):
     assert "optimisation failed" in err and "Maximum_Iterations_Exceeded" in err
     assert err.count("pacing: error:") == 1
     assert json.loads(out_json.read_text())["solver"]["success"] is False
+
+
+# --------------------------------------------------------------------------------------------
+# The error contract: exit 0 done, 1 not there, 2 bad input (one line), 130 interrupted
+
+
+def one_error_line(err):
+    """True if stderr is exactly one "pacing: error:" line."""
+    return err.startswith("pacing: error: ") and err.count("\n") == 1
+
+
+def test_cell_longer_than_the_csv_field_limit_is_bad_input(capsys, tmp_path):
+    # csv's default field limit is 131,072 characters; a longer cell raised _csv.Error
+    power = tmp_path / "long.csv"
+    power.write_text("time_s,power_w\n0," + "1" * 140_000 + "\n")
+    splits = tmp_path / "splits.csv"
+    splits.write_text("distance_m,time_s\n250," + "1" * 140_000 + "\n")
+    status, _, err = run(capsys, "simulate", "--power", str(power))
+    assert status == 2 and one_error_line(err), err
+    status, _, err = run(capsys, "report", "--splits", str(splits), "--out", str(tmp_path / "r"))
+    assert status == 2 and one_error_line(err), err
+
+
+def test_nested_list_in_set_is_bad_input(capsys):
+    status, _, err = run(
+        capsys, "simulate", "--set", "profile.power_w=[[1300],[1250],[1],[1],[1],[1]]"
+    )
+    assert status == 2 and one_error_line(err), err
+
+
+def test_deeply_nested_toml_is_bad_input(capsys, tmp_path):
+    path = tmp_path / "deep.toml"
+    path.write_text("a = " + "[" * 2000 + "]" * 2000 + "\n")  # tomllib recursed until it broke
+    status, _, err = run(capsys, "simulate", "--problem", str(path))
+    assert status == 2 and one_error_line(err), err
+    assert "Traceback" not in err
+
+
+def test_absurd_power_reaching_the_plot_is_bad_input(capsys, tmp_path):
+    power = tmp_path / "huge.csv"
+    power.write_text("time_s,power_w\n0,1e300\n300,1e300\n")
+    status, _, err = run(
+        capsys, "simulate", "--power", str(power), "--paper", "--plot", str(tmp_path / "huge.png")
+    )
+    assert status == 2 and one_error_line(err), err
+
+
+def test_argument_errors_are_one_line_without_the_usage(capsys):
+    for argv in (["track", "--bogus"], ["frob"], [], ["simulate", "--tau", "x"]):
+        status, out, err = run(capsys, *argv)
+        assert status == 2 and one_error_line(err) and out == "", (argv, err)
+        assert "usage:" not in err and "--help" in err
+    status, out, err = run(capsys, "track", "--help")
+    assert status == 0 and out.startswith("usage: pacing track") and err == ""
+
+
+def test_ctrl_c_in_a_command_is_interrupted_130(capsys, monkeypatch):
+    from pacing.cli import simulate
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(simulate, "run", interrupted)
+    status, _, err = run(capsys, "simulate")
+    assert status == 130 and err == "pacing: interrupted\n"
+
+
+def test_ctrl_c_while_the_libraries_load_is_interrupted_130(capsys, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def slow_import(name, *args, **kwargs):
+        if name == "pacing.io.problems":
+            raise KeyboardInterrupt  # as if Ctrl-C came while numpy or CasADi loaded
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", slow_import)
+    status, _, err = run(capsys, "track")
+    assert status == 130 and err == "pacing: interrupted\n"
+
+
+def test_ctrl_c_while_the_parser_is_built_is_interrupted_130(capsys, monkeypatch):
+    import pacing.cli
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pacing.cli, "build_parser", interrupted)
+    status, _, err = run(capsys, "track")
+    assert status == 130 and err == "pacing: interrupted\n"
+
+
+def test_importing_the_command_loads_no_heavy_library():
+    # Ctrl-C during `import pacing.cli` would fall outside main's boundary: keep it light.
+    code = (
+        "import sys, pacing.cli\n"
+        "heavy = {'numpy', 'casadi', 'matplotlib', 'fitdecode'} & set(sys.modules)\n"
+        "print(sorted(heavy))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), check=True
+    )
+    assert done.stdout.strip() == "[]"
+
+
+def _env():
+    return {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+def test_broken_pipe_is_quiet(tmp_path):
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # `pacing track | head -0`: nobody reads stdout
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "pacing", "track"],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=_env(),
+            timeout=60,
+        )
+    finally:
+        os.close(write_end)
+    assert done.stderr == ""
+    assert done.returncode == 141  # 128 + SIGPIPE, as a shell reports cat in `cat | head`
+
+
+def test_broken_pipe_in_process_is_quiet(capsys, monkeypatch):
+    class ClosedPipe:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(sys, "stdout", ClosedPipe())
+    status = main(["track"])
+    assert status == 141 and capsys.readouterr().err == ""
+
+
+def test_a_bug_is_one_internal_error_line(capsys, monkeypatch):
+    from pacing.cli import track
+
+    def buggy(args):
+        raise ZeroDivisionError("division by zero\n  in a second line")
+
+    monkeypatch.setattr(track, "run", buggy)
+    monkeypatch.delenv("PACING_TRACEBACK", raising=False)
+    status, _, err = run(capsys, "track")
+    assert status == 1
+    assert err == (
+        "pacing: internal error: ZeroDivisionError: division by zero in a second line "
+        "(run with PACING_TRACEBACK=1 for details)\n"
+    )
+    monkeypatch.setenv("PACING_TRACEBACK", "1")
+    status, _, err = run(capsys, "track")
+    assert status == 1 and "Traceback" in err and "buggy" in err
+    assert err.splitlines()[-1].startswith("pacing: internal error: ZeroDivisionError")
+
+
+def test_error_messages_are_folded_to_one_line(capsys, monkeypatch):
+    from pacing.cli import track
+
+    def multi_line(args):
+        raise ValueError("first line\nsecond line")
+
+    monkeypatch.setattr(track, "run", multi_line)
+    status, _, err = run(capsys, "track")
+    assert status == 2 and err == "pacing: error: first line second line\n"
+
+
+def test_warnings_come_after_the_output_and_not_with_bad_input(capsys, monkeypatch):
+    import warnings
+
+    from pacing.cli import track
+
+    def warns(args):
+        warnings.warn("first\nwarning", RuntimeWarning, stacklevel=1)
+        warnings.warn("first\nwarning", RuntimeWarning, stacklevel=1)
+        if args.velodrome:
+            raise ValueError("refused")
+        print("done")
+        return 0
+
+    monkeypatch.setattr(track, "run", warns)
+    status, out, err = run(capsys, "track")
+    assert status == 0 and out == "done\n" and err == "pacing: warning: first warning\n"
+    status, out, err = run(capsys, "track", "--velodrome", "milton")
+    assert status == 2 and err == "pacing: error: refused\n"
+
+
+def test_unfinished_ride_exits_1_in_every_command(capsys, tmp_path):
+    path = tmp_path / "short.csv"
+    path.write_text("time_s,power_w\n0,900\n20,600\n40,600\n")
+    for argv in (
+        ["simulate", "--power", str(path)],
+        ["sensitivity", "--power", str(path)],
+        ["report", "--power", str(path), "--out", str(tmp_path / "r")],
+    ):
+        status, _, err = run(capsys, *argv)
+        assert status == 1, (argv, err)
+        assert err.splitlines()[-1].startswith("pacing: error: the ride ends after 517"), err
+
+
+# --------------------------------------------------------------------------------------------
+# Output paths
+
+
+def test_plot_writes_exactly_the_path_given(capsys, tmp_path):
+    plot = tmp_path / "lap.pdf"
+    status, out, err = run(capsys, "track", "--plot", str(plot))
+    assert status == 0, err
+    assert plot.read_bytes()[:5] == b"%PDF-" and f"wrote {plot}" in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lap.pdf"]
+
+
+@pytest.mark.parametrize("name", ["lap", "lap.txt", "lap.toml"])
+def test_plot_without_an_image_suffix_is_refused(capsys, tmp_path, name):
+    status, out, err = run(capsys, "track", "--plot", str(tmp_path / name))
+    assert status == 2 and one_error_line(err) and out == ""
+    assert "--plot" in err and ".png" in err and ".pdf" in err and ".svg" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_output_onto_an_input_is_refused_before_any_work(capsys, tmp_path, monkeypatch):
+    import pacing.simulate
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("ran the simulation before checking the output paths")
+
+    monkeypatch.setattr(pacing.simulate, "simulate", no_work)
+    power = tmp_path / "ride.csv"
+    power.write_text("time_s,power_w\n0,900\n20,600\n300,600\n")
+    problem = tmp_path / "mine.toml"
+    problem.write_text("[rider]\n")
+    cases = [
+        (["simulate", "--power", str(power), "--csv", str(power)], "--csv"),
+        # the same file by another spelling of its path
+        (
+            ["simulate", "--power", str(power), "--json", str(tmp_path / "x" / ".." / "ride.csv")],
+            "--json",
+        ),
+        (["optimize", "--problem", str(problem), "--json", str(problem)], "--json"),
+        (["simulate", "--json", str(tmp_path / "a"), "--csv", str(tmp_path / "a")], "both write"),
+        (["simulate", "--json", str(tmp_path / "missing" / "a.json")], "no directory"),
+        (["simulate", "--json", str(tmp_path)], "is a directory"),
+    ]
+    (tmp_path / "x").mkdir()
+    for argv, message in cases:
+        status, _, err = run(capsys, *argv)
+        assert status == 2 and one_error_line(err) and message in err, (argv, err)
+    assert power.read_text().startswith("time_s,power_w\n0,900")
+    assert problem.read_text() == "[rider]\n"
+
+
+def test_report_directory_holding_an_input_is_refused(capsys, tmp_path):
+    splits = tmp_path / "lap_schedule.csv"
+    splits.write_text("distance_m,time_s\n250,21.9\n4000,253.1\n")
+    status, _, err = run(capsys, "report", "--splits", str(splits), "--out", str(tmp_path))
+    assert status == 2 and one_error_line(err) and "--out" in err and "--splits" in err
+    assert splits.read_text().startswith("distance_m,time_s\n250,21.9")
+
+
+# --------------------------------------------------------------------------------------------
+# track applies --problem and --set; simulate's --dt has a floor
+
+
+def test_track_applies_set_to_the_velodrome_given(capsys):
+    status, out, err = run(
+        capsys, "track", "--velodrome", "milton", "--set", "velodrome.bend_radius_m=25"
+    )
+    assert status == 0, err
+    assert "Velodrome milton" in out and "bend radius 25 m" in out
+
+
+def test_track_shows_the_problems_velodrome(capsys, tmp_path):
+    problem = tmp_path / "sqy.toml"
+    default = (REPO / "pacing" / "problems" / "default.toml").read_text()
+    problem.write_text(default.replace('preset = "generic-250"', 'preset = "saint-quentin"'))
+    status, out, _ = run(capsys, "track", "--problem", str(problem))
+    assert status == 0 and "Velodrome saint-quentin" in out and "bend radius 22.5 m" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--velodrome", "milton", "--problem", "default"], "give one of them"),
+        (["--set", "rider.mass_kg=70"], "only velodrome.* keys"),
+        (["--velodrome", "milton", "--set", "velodrome.bend_radius_m=-3"], "bend_radius_m"),
+        (["--velodrome", "milton", "--set", "velodrome.preset=berlin"], "once"),
+    ],
+)
+def test_track_refuses_what_it_cannot_apply(capsys, argv, message):
+    status, _, err = run(capsys, "track", *argv)
+    assert status == 2 and one_error_line(err) and message in err, err
+
+
+@pytest.mark.parametrize("dt", ["1e-5", "0.0009", "2", "nan", "inf", "-0.05"])
+def test_simulate_dt_outside_its_range_is_refused(capsys, monkeypatch, dt):
+    import pacing.simulate
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("simulated with a step below the floor")
+
+    monkeypatch.setattr(pacing.simulate, "simulate", no_work)
+    status, _, err = run(capsys, "simulate", "--dt", dt)
+    assert status == 2 and one_error_line(err), err
+    assert f"--dt: {dt} s is outside [0.001, 1] s" in err
+
+
+# --------------------------------------------------------------------------------------------
+# Project basics
+
+
+def test_python_dash_m_pacing(tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-m", "pacing", "--version"],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        check=False,
+    )
+    assert done.returncode == 0 and done.stdout.startswith("pacing ")
+    done = subprocess.run(
+        [sys.executable, "-m", "pacing", "track", "--bogus"],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        check=False,
+    )
+    assert done.returncode == 2 and one_error_line(done.stderr)
+
+
+def test_compare_prints_problem_file_keys_and_plain_numbers(capsys):
+    from pacing.cli.compare import _print_changes
+    from pacing.compare import problem_changes
+    from pacing.io.problems import load_problem
+
+    changes = problem_changes(load_problem("default"), load_problem("altitude"))
+    assert all(type(a) is float and type(b) is float for _, a, b in changes)
+    _print_changes(changes)
+    lines = capsys.readouterr().out.splitlines()
+    # default.toml and altitude.toml spell the key and its values so
+    assert lines[0] == "  environment.altitude_m: 35.0 -> 1887.0"
+    assert lines[1].startswith("  so the air pressure used: ") and lines[1].endswith(" Pa (eq. 14)")
+    assert not any("np." in line or "air_pressure_pa" in line for line in lines)
+
+
+def test_project_files():
+    assert "MIT License" in (REPO / "LICENSE").read_text()
+    citation = (REPO / "CITATION.cff").read_text()
+    assert "cff-version: 1.2.0" in citation and "doi: 10.1177/1754337111433242" in citation
+    assert "type: software" in citation and "preferred-citation:" in citation
+    assert (REPO / "pacing" / "py.typed").exists()
+    assert '"py.typed"' in (REPO / "pyproject.toml").read_text()
