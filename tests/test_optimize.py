@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pacing import physics
-from pacing.optimize import Collocation, PacingOptimizer, optimize
+from pacing.optimize import Collocation, IpoptSettings, PacingOptimizer, optimize
 from pacing.problem import Event, Problem, Rider
 
 DEFAULT = Collocation()
@@ -125,7 +125,7 @@ def test_incompatible_problem_needs_a_new_optimizer(default_optimizer):
 
 def test_failure_returns_last_iterate_and_warns():
     with pytest.warns(RuntimeWarning, match="optimisation failed"):
-        result = optimize(Problem(), Collocation(max_iterations=3))
+        result = optimize(Problem(), solver=IpoptSettings(max_iterations=3))
     assert not result.success
     assert "Maximum_Iterations" in result.solver.status
     assert np.isfinite(result.finish_time_s)
@@ -153,7 +153,7 @@ def test_flying_start_is_faster(default_result):
 
 
 def test_lap_schedule(default_result):
-    rows = default_result.lap_schedule()
+    rows = default_result.lap_table()
     assert len(rows) == 32
     assert sum(r["half_lap_s"] for r in rows) == pytest.approx(default_result.finish_time_s)
     laps = [r for r in rows if not math.isnan(r["lap_s"])]
@@ -169,8 +169,6 @@ def test_lap_schedule(default_result):
         ({"degree": 0}, "collocation.degree"),
         ({"scheme": "euler"}, "collocation.scheme must be 'radau' or 'legendre'"),
         ({"smoothing": -1.0}, "collocation.smoothing"),
-        ({"max_iterations": -1}, r"collocation.max_iterations must be in \[1, 100000\]"),
-        ({"tolerance": 0.0}, "collocation.tolerance"),
         ({"first_lap_refinement": 0.5}, "collocation.first_lap_refinement"),
         ({"start_phase_m": "10"}, "collocation.start_phase_m must be a length"),
     ],
@@ -178,6 +176,20 @@ def test_lap_schedule(default_result):
 def test_bad_collocation(kwargs, message):
     with pytest.raises(ValueError, match=message):
         Collocation(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"max_iterations": -1}, r"ipopt.max_iterations must be in \[1, 100000\]"),
+        ({"max_iterations": True}, r"ipopt.max_iterations must be in \[1, 100000\]"),
+        ({"tolerance": 0.0}, "ipopt.tolerance"),
+        ({"mu_strategy": "probing"}, "ipopt.mu_strategy must be 'monotone' or 'adaptive'"),
+    ],
+)
+def test_bad_ipopt_settings(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        IpoptSettings(**kwargs)
 
 
 def test_start_phase_must_lie_on_home_straight():

@@ -190,7 +190,7 @@ def test_sensitivity_figure_ranks_bars_by_size():
 
 def test_schedule_rows_and_csv_match_the_optimum(optimum):
     rows = report.schedule_rows(optimum)
-    own = optimum.lap_schedule()
+    own = optimum.lap_table()
     assert len(rows) == HALF_LAPS == len(own)
     for mine, theirs in zip(rows, own, strict=True):
         for key in ("distance_m", "half_lap_s", "cumulative_s"):

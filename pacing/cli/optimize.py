@@ -12,20 +12,18 @@ def run(args) -> int:
     """Find the fastest pacing for a problem and print the plan a coach can ride to."""
     from pacing.io.problems import load_problem
     from pacing.io.results import write_json, write_series_csv
-    from pacing.optimize import SERIES_KEYS, Collocation, PacingOptimizer
+    from pacing.optimize import SERIES_KEYS, Collocation, IpoptSettings, PacingOptimizer
 
     problem = load_problem(args.problem, args.overrides)
-    settings = {
-        "intervals": args.intervals,
-        "degree": args.degree,
-        "scheme": args.scheme,
-        "max_iterations": args.max_iterations,
-    }
+    settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}
     method = Collocation(**{k: v for k, v in settings.items() if v is not None})
+    ipopt = IpoptSettings(
+        **({} if args.max_iterations is None else {"max_iterations": args.max_iterations})
+    )
     with warnings.catch_warnings():
         # A failed solve is reported below as the command's error, not twice.
         warnings.filterwarnings("ignore", message="optimisation failed")
-        result = PacingOptimizer(problem, method, verbose=args.verbose).solve()
+        result = PacingOptimizer(problem, method, solver=ipopt, verbose=args.verbose).solve()
     print_problem_header(problem)
     s = result.series
     print()
@@ -34,7 +32,7 @@ def run(args) -> int:
         f"{'power':>8}{'speed':>8}"
     )
     print(f"  {'':>5}{'[m]':>10}{'[s]':>10}{'[s]':>9}{'[m:ss.s]':>12}{'[W]':>8}{'[km/h]':>8}")
-    for row in result.lap_schedule():
+    for row in result.lap_table():
         lap_text = f"{row['lap_s']:9.2f}" if not math.isnan(row["lap_s"]) else " " * 9
         print(
             f"  {row['lap']:5.1f}{row['distance_m']:10.0f}{row['half_lap_s']:10.2f}{lap_text}"

@@ -1,0 +1,417 @@
+"""The optimal-control statement of an event, apart from any transcription.
+
+An :class:`OptimalControlProblem` says *what* is optimised: its phases, each in time or in
+distance, with states and a control and their bounds, the dynamics (from the one
+:func:`pacing.model.build_model`), path constraints, the conditions at and between the phases'
+ends, the objective and an initial guess. It knows nothing of collocation:
+:class:`pacing.collocation.Transcription` turns any such statement into an NLP, and
+:mod:`pacing.optimize` solves it.
+
+:func:`pursuit` states a pursuit (or any race over a fixed distance). With a standing start it
+has two phases:
+
+1. ``"start"``, in time, from rest to ``start_phase_m`` along the home straight, of free
+   duration. At rest the distance-domain equations are singular (``dt/ds = 1/v``); in time
+   they are regular, and the pedal-force control keeps the transmitted force finite, so the
+   standing start needs no fudge speed. States: distance [m], speed [m/s], W' balance [kJ];
+2. ``"race"``, in distance, to the finish. States: time [s], speed [m/s], W' balance [kJ].
+
+The control is the pedal force [N]. W' balance follows the Skiba (2015) differential model
+and may not go below zero; power lies between zero and the pedalling limit at the current
+cadence (and, for a rider whose limit falls with W', below the blend of that limit and CP).
+The objective is the finish time plus a tiny penalty on the pedal force's variation over
+the race phase (``smoothing``) that removes the chattering a singular arc invites.
+
+Another event is another statement. The hour record (the longest distance in a fixed time)
+is one ``"time"`` phase with ``end`` fixed at 3600 s, the distance a state (as in the start
+phase, so the track is read from it) and the objective ``-ends["hour"].xf[0]``; a flying
+start is a race phase whose initial speed is a boundary condition (:func:`pursuit` with
+``Event(standing_start=False)``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import cache
+from typing import Any, Literal
+
+import casadi as ca
+import numpy as np
+
+from pacing.energy import pedal_torque_limit
+from pacing.model import AUX_NAMES, PARAMETER_NAMES, build_model, parameter_vector
+from pacing.problem import Problem
+
+__all__ = [
+    "MAX_SPEED_MPS",
+    "MIN_RACE_SPEED_MPS",
+    "START_DURATION_S",
+    "W_SCALE",
+    "Constraint",
+    "OptimalControlProblem",
+    "Phase",
+    "PhaseEnds",
+    "default_start_phase_m",
+    "pursuit",
+]
+
+W_SCALE = 1000.0
+"""W' balance is carried in kJ inside the NLP, so all states are of order 1-100."""
+
+MIN_RACE_SPEED_MPS = 1.0
+"""Lowest speed of a distance-domain phase [m/s]: its equations divide by the speed, and a
+bound well below any racing speed keeps ``dt/ds`` finite while the solver explores."""
+
+MAX_SPEED_MPS = 40.0
+"""Highest speed of any phase [m/s] (144 km/h): twice the fastest flying lap ever ridden on
+a track, never reached, it only keeps the solver's trial points physical."""
+
+START_DURATION_S = (0.2, 30.0)
+"""Bounds on the start phase's duration [s]: a start phase of a few metres from rest takes a
+few seconds; the bounds only keep the solver's trial points physical."""
+
+PEDAL_FORCE_MARGIN = 1.5
+"""Upper bound on the pedal force as a multiple of the isometric limit (the force at zero
+cadence, the largest the legs give); the path constraint, not this bound, is the limit."""
+
+START_ACCELERATION_MPS2 = 1.5
+"""Acceleration of the initial guess over the start phase [m/s^2]."""
+GUESS_CRUISE_MPS = 16.0
+"""Speed the initial guess settles to after the start [m/s] (57.6 km/h: a pursuit's pace)."""
+GUESS_FORCE_N = (150.0, 35.0)
+"""Pedal force of the initial guess in the start and race phases [N]."""
+GUESS_SETTLING_M = 60.0
+"""Distance over which the initial guess's speed settles from the start to the cruise [m]."""
+
+
+@dataclass(frozen=True)
+class PhaseEnds:
+    """What the boundary conditions and the objective see of one phase.
+
+    In a transcription these are symbols (CasADi expressions); ``start`` and ``end`` are the
+    phase's independent variable (time [s] or distance [m]) at its ends.
+    """
+
+    x0: Any
+    """States at the phase's start."""
+    xf: Any
+    """States at the phase's end."""
+    start: Any
+    """Independent variable at the start."""
+    end: Any
+    """Independent variable at the end (a decision variable when the end is free)."""
+
+
+Ends = Mapping[str, PhaseEnds]
+"""Phase name -> :class:`PhaseEnds`."""
+Parameters = Mapping[str, Any]
+"""Model parameter name (:data:`pacing.model.PARAMETER_NAMES`) -> value or symbol."""
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A boundary or linkage condition ``lower <= expression(ends, p) <= upper``."""
+
+    name: str
+    expression: Callable[[Ends, Parameters], Any]
+    """The constrained quantity, built from the phases' ends and the parameters."""
+    lower: float = 0.0
+    upper: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Phase:
+    """One phase of an event: where it runs, what it carries and how it may move.
+
+    The states ``x`` obey ``dx/dsigma = rate(x, u, track, p)``, where ``sigma`` is time
+    (``domain="time"``) or race distance on the wheel path (``domain="distance"``) and
+    ``track = [curvature, banking]`` at the race distance: the independent variable in
+    distance, the state ``distance_state`` in time.
+    """
+
+    name: str
+    domain: Literal["time", "distance"]
+    states: tuple[str, ...]
+    """State names with their units (``"speed_mps"``, ``"w_prime_balance_kj"``)."""
+    control: str
+    rate: ca.Function
+    """``(x, u, track, p) -> (dx/dsigma, path)``; ``path`` is held within the path bounds."""
+    path_lower: tuple[float, ...]
+    path_upper: tuple[float, ...]
+    state_lower: tuple[float, ...]
+    state_upper: tuple[float, ...]
+    control_lower: float
+    control_upper: float
+    start: float
+    """Independent variable at the start [s or m]."""
+    end: float | None
+    """Independent variable at the end [s or m]; None for a free end within ``end_bounds``.
+    A distance-domain phase has a fixed end (its mesh follows the track)."""
+    end_bounds: tuple[float, float] = (-math.inf, math.inf)
+    end_guess: float | None = None
+    """Initial guess of a free end."""
+    time_state: int | None = None
+    """Index of the time state; None: time is the independent variable."""
+    distance_state: int | None = None
+    """Index of the distance state; None: distance is the independent variable."""
+    speed_state: int = 1
+    w_prime_state: int = 2
+    """Index of the W' balance state (in kJ, :data:`W_SCALE`)."""
+    smoothing: float = 0.0
+    """Weight ``eps`` of the penalty ``eps * integral (du/dsigma)^2 dsigma`` [s per unit^2]."""
+    grading: float = 1.0
+    """Ratio of the last to the first interval of a time-domain phase (finer where the
+    solution changes fastest, at the start)."""
+    guess: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+    """``sigma -> (states (n_x, k), control (k,))``: the initial guess at any points; for a
+    free end it is called with points over ``[start, end_guess]``."""
+
+    def __post_init__(self):
+        if self.domain == "distance" and self.end is None:
+            raise ValueError(f"phase {self.name!r}: a distance-domain phase needs a fixed end")
+        if (self.domain == "time") == (self.distance_state is None):
+            raise ValueError(
+                f"phase {self.name!r}: a time-domain phase carries the distance as a state, "
+                "a distance-domain phase does not"
+            )
+
+    def ride_values(self, sigma: np.ndarray, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Time [s], distance [m], speed [m/s] and W' balance [J] at points of the phase."""
+        time_s = sigma if self.time_state is None else x[self.time_state]
+        dist = sigma if self.distance_state is None else x[self.distance_state]
+        return {
+            "time_s": np.asarray(time_s, dtype=float),
+            "distance_m": np.asarray(dist, dtype=float),
+            "speed_com_mps": x[self.speed_state],
+            "w_prime_balance_j": x[self.w_prime_state] * W_SCALE,
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class OptimalControlProblem:
+    """An event as an optimal-control problem: phases in ride order, conditions, objective."""
+
+    problem: Problem
+    """The race the statement was made for (its velodrome lays a distance phase's mesh)."""
+    phases: tuple[Phase, ...]
+    boundary: tuple[Constraint, ...]
+    objective: Callable[[Ends, Parameters], Any]
+    """Mayer term (the finish time, say); the phases' smoothing penalties are added to it."""
+    track: ca.Function
+    """``(s, p) -> [curvature, banking]`` at race distance ``s``."""
+    splits_phase: str
+    """The distance-domain phase whose knots carry the half-lap splits."""
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """The model parameter vector of :attr:`problem`."""
+        return parameter_vector(self.problem.parameters())
+
+    def phase(self, name: str) -> Phase:
+        """The phase called ``name``."""
+        return next(p for p in self.phases if p.name == name)
+
+
+def default_start_phase_m(problem: Problem) -> float:
+    """Length of the start phase [m]: 10 m, or less so it ends on the home straight."""
+    return min(10.0, 0.8 * problem.velodrome.straight_length_m / 2)
+
+
+def start_phase_length(problem: Problem, requested: float | None = None) -> float:
+    """The start phase's length [m]: ``requested`` or the default; ValueError if impossible.
+
+    A standing start's time-domain phase must end on the home straight (the half straight
+    from the pursuit line to the bend). A track whose straights are too short for any start
+    phase is named with its geometry; a requested length that does not fit names the option.
+    """
+    v = problem.velodrome
+    half = v.straight_length_m / 2
+    if not problem.event.standing_start:
+        return default_start_phase_m(problem) if requested is None else requested
+    if requested is None and half <= 0:
+        raise ValueError(
+            f"velodrome {v.name!r} has no home straight for a standing start: a lap of "
+            f"{v.lap_length_m:g} m with bend_radius_m = {v.bend_radius_m:g} and "
+            f"transition_length_m = {v.transition_length_m:g} leaves straights of "
+            f"{v.straight_length_m:.2f} m (the start needs a straight > 0 m)"
+        )
+    start_m = default_start_phase_m(problem) if requested is None else requested
+    if not 0 < start_m < half:
+        raise ValueError(
+            f"collocation.start_phase_m must be in (0, {half:.2f}) m (on the home straight of "
+            f"velodrome {v.name!r}: half its {v.straight_length_m:.2f} m straight), "
+            f"got {start_m!r}"
+        )
+    return start_m
+
+
+@cache
+def _rates(fatigue: bool) -> tuple[ca.Function, ca.Function]:
+    """``(x, u, track, p) -> (rate, path)`` in time (x = [s, v, w]) and distance (x = [t, v, w]).
+
+    ``path`` is the pedal force over its limit at the cadence (``<= 0``) and, with
+    ``fatigue``, the power over the blend of that limit and CP by the W' left (``<= 0``).
+    """
+    model = build_model()
+    xs, us = ca.SX.sym("x", 3), ca.SX.sym("u")
+    ks, ps = ca.SX.sym("track", 2), ca.SX.sym("p", len(PARAMETER_NAMES))
+    w_j = xs[2] * W_SCALE
+    xdot, v_wheel, aux = model.dynamics(ca.vertcat(xs[1], w_j), us, ks, ps)
+    p_leg = aux[AUX_NAMES.index("power_limit_w")]
+    limits = [us - aux[AUX_NAMES.index("force_limit_n")]]
+    if fatigue:
+        frac = w_j / ps[PARAMETER_NAMES.index("w_prime_j")]
+        cp = ps[PARAMETER_NAMES.index("cp_w")]
+        limits.append(us * xs[1] - (p_leg * frac + cp * (1 - frac)))
+    path = ca.vertcat(*limits)
+    in_time = ca.vertcat(v_wheel, xdot[0], xdot[1] / W_SCALE)
+    in_distance = ca.vertcat(1 / v_wheel, xdot[0] / v_wheel, xdot[1] / W_SCALE / v_wheel)
+    return (
+        ca.Function("f_time", [xs, us, ks, ps], [in_time, path]),
+        ca.Function("f_dist", [xs, us, ks, ps], [in_distance, path]),
+    )
+
+
+def pedal_force_bound(problem: Problem) -> float:
+    """Upper bound of the pedal force [N]: :data:`PEDAL_FORCE_MARGIN` x the isometric limit."""
+    r = problem.rider
+    torque = float(pedal_torque_limit(0.0, r.peak_power_w, r.optimal_cadence_rpm))
+    return PEDAL_FORCE_MARGIN * torque * 2 * math.pi / problem.bike.development_m
+
+
+def _start_phase(problem: Problem, start_m: float, rate: ca.Function, paths: int) -> Phase:
+    """The standing start in time, from rest to ``start_m`` (free duration)."""
+    a0 = START_ACCELERATION_MPS2
+    w0 = problem.rider.w_prime_j / W_SCALE
+
+    def guess(t):
+        states = np.vstack([0.5 * a0 * t**2, a0 * t, np.full_like(t, w0)])
+        return states, np.full(t.size, GUESS_FORCE_N[0])
+
+    return Phase(
+        name="start",
+        domain="time",
+        states=("distance_m", "speed_mps", "w_prime_balance_kj"),
+        control="pedal_force_n",
+        rate=rate,
+        path_lower=(-math.inf,) * paths,
+        path_upper=(0.0,) * paths,
+        state_lower=(0.0, 0.0, 0.0),
+        state_upper=(1.5 * start_m, MAX_SPEED_MPS, 1.01 * w0),
+        control_lower=0.0,
+        control_upper=pedal_force_bound(problem),
+        start=0.0,
+        end=None,
+        end_bounds=START_DURATION_S,
+        end_guess=math.sqrt(2 * start_m / a0),
+        distance_state=0,
+        grading=4.0,
+        guess=guess,
+    )
+
+
+def _race_phase(
+    problem: Problem, start_m: float, t_start: float, rate: ca.Function, paths: int, eps: float
+) -> Phase:
+    """The race in distance, from ``start_m`` to the finish."""
+    w0 = problem.rider.w_prime_j / W_SCALE
+    standing = problem.event.standing_start
+    v_entry = (
+        math.sqrt(2 * START_ACCELERATION_MPS2 * start_m)
+        if standing
+        else max(problem.event.start_speed_mps, 1.0)
+    )
+    finish = problem.event.distance_m
+    cruise, settle = GUESS_CRUISE_MPS, GUESS_SETTLING_M
+
+    def guess(s):
+        run = s - start_m
+        v = cruise + (v_entry - cruise) * np.exp(-run / settle)
+        t = t_start + run / cruise + 5.0 * (1 - np.exp(-run / settle))
+        wbal = w0 * (1 - 0.9 * (run / (finish - start_m)))
+        return np.vstack([t, v, wbal]), np.full(s.size, GUESS_FORCE_N[1])
+
+    return Phase(
+        name="race",
+        domain="distance",
+        states=("time_s", "speed_mps", "w_prime_balance_kj"),
+        control="pedal_force_n",
+        rate=rate,
+        path_lower=(-math.inf,) * paths,
+        path_upper=(0.0,) * paths,
+        state_lower=(0.0, MIN_RACE_SPEED_MPS, 0.0),
+        state_upper=(math.inf, MAX_SPEED_MPS, 1.01 * w0),
+        control_lower=0.0,
+        control_upper=pedal_force_bound(problem),
+        start=start_m,
+        end=finish,
+        time_state=0,
+        smoothing=eps,
+        guess=guess,
+    )
+
+
+def _boundary(problem: Problem, start_m: float) -> tuple[Constraint, ...]:
+    """At rest (or at the start speed) on the line with a full W'; the phases linked."""
+
+    def full(q):
+        return q["w_prime_j"] / W_SCALE
+
+    if not problem.event.standing_start:
+        v0 = problem.event.start_speed_mps
+        return (Constraint("initial", lambda e, q: e["race"].x0 - ca.vertcat(0, v0, full(q))),)
+    return (
+        Constraint("initial", lambda e, q: e["start"].x0 - ca.vertcat(0, 0, full(q))),
+        Constraint("start_length", lambda e, q: e["start"].xf[0] - start_m),
+        Constraint(
+            "link",
+            lambda e, q: (
+                e["race"].x0 - ca.vertcat(e["start"].end, e["start"].xf[1], e["start"].xf[2])
+            ),
+        ),
+    )
+
+
+def pursuit(
+    problem: Problem,
+    start_phase_m: float | None = None,
+    *,
+    smoothing: float = 1e-5,
+    track: ca.Function | None = None,
+) -> OptimalControlProblem:
+    """The fastest ride over the event's distance, as an optimal-control problem.
+
+    Parameters
+    ----------
+    problem : Problem
+        Rider, bike, venue and event.
+    start_phase_m : float, optional
+        Length of a standing start's time-domain phase [m]; default
+        :func:`default_start_phase_m`. Ignored for a flying start.
+    smoothing : float
+        Weight of the penalty on the pedal force's variation over the race [s m/N^2].
+    track : casadi.Function, optional
+        ``(s, p) -> [curvature, banking]`` replacing the velodrome's (a straight, say).
+    """
+    track = track if track is not None else build_model().track
+    standing = problem.event.standing_start
+    start_m = start_phase_length(problem, start_phase_m)
+    f_time, f_dist = _rates(problem.rider.power_limit_falls_with_w_prime)
+    paths = f_dist.size1_out(1)
+    phases: tuple[Phase, ...]
+    if standing:
+        start = _start_phase(problem, start_m, f_time, paths)
+        race = _race_phase(problem, start_m, start.end_guess, f_dist, paths, smoothing)
+        phases = (start, race)
+    else:
+        phases = (_race_phase(problem, 0.0, 0.0, f_dist, paths, smoothing),)
+    return OptimalControlProblem(
+        problem=problem,
+        phases=phases,
+        boundary=_boundary(problem, start_m),
+        objective=lambda ends, q: ends["race"].xf[0],
+        track=track,
+        splits_phase="race",
+    )
