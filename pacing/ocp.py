@@ -203,6 +203,8 @@ class OptimalControlProblem:
     """``(s, p) -> [curvature, banking]`` at race distance ``s``."""
     splits_phase: str
     """The distance-domain phase whose knots carry the half-lap splits."""
+    start_phase_m: float = 0.0
+    """Length of a standing start's time-domain phase [m]; 0 without one."""
 
     @property
     def parameters(self) -> np.ndarray:
@@ -414,4 +416,5 @@ def pursuit(
         objective=lambda ends, q: ends["race"].xf[0],
         track=track,
         splits_phase="race",
+        start_phase_m=start_m if standing else 0.0,
     )

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import signal
 
 import casadi as ca
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from pacing import physics
 from pacing.optimize import Collocation, IpoptSettings, PacingOptimizer, optimize
 from pacing.problem import Event, Problem, Rider
+from pacing.velodrome import Velodrome
 
 DEFAULT = Collocation()
 
@@ -238,3 +240,91 @@ def test_even_pacing_after_the_start_is_slower(default_result):
     assert even.finished
     # Measured: 0.61 s slower (README). Half a second leaves room for the bisection.
     assert even.finish_time_s > default_result.finish_time_s + 0.5
+
+
+def test_track_without_a_home_straight_is_named():
+    # A lap exactly as long as its bends and transitions: straights of 0 m, no room for the
+    # time-domain start phase. The message names the track's geometry, not an option.
+    v = Velodrome()
+    lap = v.lap_length_m - 2 * v.straight_length_m
+    problem = dataclasses.replace(Problem(), velodrome=Velodrome(lap_length_m=lap))
+    assert problem.velodrome.straight_length_m == 0.0
+    with pytest.raises(ValueError, match="no home straight") as info:
+        PacingOptimizer(problem)
+    message = str(info.value)
+    assert "collocation" not in message and "\n" not in message
+    assert f"a lap of {lap:g} m" in message and "straights of 0.00 m" in message
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: PacingOptimizer("default"), "PacingOptimizer: problem must be a pacing.problem"),
+        (lambda: optimize(None), "optimize: problem must be a pacing.problem.Problem"),
+        (lambda: PacingOptimizer(Problem(), "radau"), "method must be a pacing.collocation"),
+        (lambda: optimize(Problem(), solver={"tol": 1}), "solver must be a pacing.optimize"),
+    ],
+)
+def test_wrong_argument_types_are_type_errors(call, message):
+    with pytest.raises(TypeError, match=message) as info:
+        call()
+    assert "\n" not in str(info.value)
+    if "problem must" in message:
+        assert "pacing.io.problems.load_problem" in str(info.value)
+
+
+def test_wrong_problem_type_in_solve(default_optimizer):
+    with pytest.raises(TypeError, match=r"solve: problem must be a pacing\.problem\.Problem"):
+        default_optimizer.solve("default")
+
+
+class _InterruptAt(ca.Callback):
+    """An IPOPT iteration callback that sends this process SIGINT at one iteration, as a
+    Ctrl-C in the terminal would while IPOPT iterates."""
+
+    def __init__(self, nlp, at: int):
+        ca.Callback.__init__(self)
+        self.sizes = (nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
+        self.at, self.calls = at, 0
+        self.construct("interrupt_at", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = {"f": 1, "x": self.sizes[0], "lam_x": self.sizes[0], "g": self.sizes[1]}
+        n |= {"lam_g": self.sizes[1], "p": self.sizes[2], "lam_p": self.sizes[2]}
+        return ca.Sparsity.dense(n[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg):
+        self.calls += 1
+        if self.calls == self.at:
+            signal.raise_signal(signal.SIGINT)
+        return [0]
+
+
+def test_ctrl_c_during_the_solve_raises_keyboard_interrupt():
+    # CasADi turns a KeyboardInterrupt into an IPOPT status (NonIpopt_Exception_Thrown);
+    # the optimiser must raise it again so `pacing optimize` exits 130 and `compare` stops.
+    optimizer = PacingOptimizer(Problem(), Collocation(intervals=16))
+    callback = _InterruptAt(optimizer.transcription.nlp, at=3)
+    options = {**optimizer.settings.options(), "iteration_callback": callback}
+    optimizer.solver = ca.nlpsol("interrupted", "ipopt", optimizer.transcription.nlp, options)
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt, match="optimisation interrupted"):
+        optimizer.solve(warm_start=False)
+    assert callback.calls == 3  # stopped at the interrupt, not at convergence
+    assert signal.getsignal(signal.SIGINT) is before
+    # The optimiser is still usable: the next solve runs to the end.
+    optimizer.solver = ca.nlpsol("again", "ipopt", optimizer.transcription.nlp, options)
+    callback.at = -1
+    assert optimizer.solve(warm_start=False).success

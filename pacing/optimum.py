@@ -1,0 +1,269 @@
+"""The optimal ride: :class:`OptimalPacing`, a :class:`pacing.ride.Ride`, from a solved NLP.
+
+The series are the model (:func:`pacing.model.build_model`) evaluated at the states of the
+collocation polynomials, :data:`DENSE_POINTS` per interval; ``nodes`` holds the same at the
+knots and collocation points, where the NLP imposes its constraints.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from pacing.collocation import PhaseTrajectory, Transcription
+from pacing.model import AUX_NAMES, build_model
+from pacing.ocp import OptimalControlProblem
+from pacing.ride import Ride, Split, jsonable, laps_from_splits, slip_intervals, slip_message
+
+__all__ = ["DENSE_POINTS", "SERIES_KEYS", "OptimalPacing", "SolverStats", "optimal_pacing"]
+
+DENSE_POINTS = 8
+"""Points per interval of :attr:`OptimalPacing.series`."""
+
+SERIES_KEYS = (
+    "distance_m",
+    "time_s",
+    "power_w",
+    "speed_com_mps",
+    "speed_wheel_mps",
+    "lean_deg",
+    "w_prime_balance_j",
+    "cadence_rpm",
+    "power_limit_w",
+)
+"""Series written by :meth:`OptimalPacing.to_dict` and ``pacing optimize --csv``."""
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """What IPOPT reported and how long it took."""
+
+    status: str
+    success: bool
+    iterations: int
+    build_s: float
+    solve_s: float
+    objective: float
+
+    @property
+    def wall_s(self) -> float:
+        """Build plus solve wall time [s]."""
+        return self.build_s + self.solve_s
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class OptimalPacing(Ride):
+    """The optimal ride: a :class:`pacing.ride.Ride` with the solver's statistics.
+
+    ``series`` holds every quantity from the gun to the line (:data:`pacing.ride.SERIES_NAMES`
+    and ``pedal_force_n``, ``banking_deg``): the states' collocation polynomials evaluated at
+    :data:`DENSE_POINTS` points per interval, the pedal force interpolated through its
+    collocation values, then the model at those states. ``nodes`` holds the same at the
+    knots and collocation points, where the NLP imposes its constraints.
+    """
+
+    solver: SolverStats
+    start_phase_m: float = 0.0
+    """Length of the time-domain start phase [m] (0 for a flying start)."""
+    nodes: Mapping[str, np.ndarray] = field(default_factory=dict, repr=False)
+    """The same quantities as ``series`` at the mesh knots and collocation points only:
+    the values the NLP itself holds, where its constraints are imposed."""
+    raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
+    """IPOPT's solution (``x``, ``f``, ``g``, ``lam_x``, ``lam_g``, ``lam_p``) and the
+    ``parameters`` vector it was solved for."""
+
+    @property
+    def success(self) -> bool:
+        """True if IPOPT converged."""
+        return self.solver.success
+
+    def summary(self) -> dict[str, Any]:
+        """Headline figures: :meth:`Ride.summary`'s and those a coach asks for first.
+
+        ``mean_speed_kmh``, the start's ``peak_power_w`` with its ``peak_time_s`` and
+        ``peak_cadence_rpm``, ``limit_binding_s`` (how long from the gun power stays on the
+        pedalling limit, to 0.1 %), ``w_prime_final_j`` and ``w_prime_empty_from_m`` (where
+        less than 1 % of W' is left; None if never).
+        """
+        s = self.series
+        t, p = s["time_s"], s["power_w"]
+        peak = int(np.argmax(p))
+        # On the limit: judged where the NLP imposes it, at the collocation points.
+        n = self.nodes
+        at_limit = n["power_w"] >= 0.999 * n["power_limit_w"]
+        at_limit[0] = True
+        off = np.flatnonzero(~at_limit)
+        w = s["w_prime_balance_j"]
+        empty = np.flatnonzero(w < 0.01 * self.problem.rider.w_prime_j)
+        return {
+            **super().summary(),
+            "mean_power_w": float(np.trapezoid(p, t) / self.finish_time_s),
+            "mean_speed_kmh": self.problem.event.distance_m / self.finish_time_s * 3.6,
+            "peak_power_w": float(p[peak]),
+            "peak_time_s": float(t[peak]),
+            "peak_cadence_rpm": float(s["cadence_rpm"][peak]),
+            "limit_binding_s": float(n["time_s"][off[0]] if off.size else t[-1]),
+            "w_prime_final_j": float(w[-1]),
+            "w_prime_empty_from_m": float(s["distance_m"][empty[0]]) if empty.size else None,
+        }
+
+    def power_against_time(self) -> tuple[np.ndarray, np.ndarray]:
+        """Optimal power [W] against time [s], densely sampled, for replay in a simulator.
+
+        Within each interval the states are the collocation polynomials, sampled at
+        :data:`DENSE_POINTS` points per interval, and the pedal force is the polynomial
+        through its collocation values and the previous interval's last one.
+        """
+        return self.series["time_s"], self.series["power_w"]
+
+    def series_table(self) -> dict[str, np.ndarray]:
+        """The series :meth:`to_dict` and ``pacing optimize --csv`` write (:data:`SERIES_KEYS`)."""
+        return {k: self.series[k] for k in SERIES_KEYS}
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary: finish time, lap splits, series and solver status."""
+        s = self.solver
+        return jsonable(
+            {
+                "problem": self.problem.name,
+                "finish_time_s": self.finish_time_s,
+                "summary": self.summary(),
+                "splits": [
+                    {"distance_m": x.distance_m, "time_s": x.time_s} for x in self.lap_splits
+                ],
+                "half_lap_splits": [
+                    {"distance_m": x.distance_m, "time_s": x.time_s} for x in self.splits
+                ],
+                "schedule": self.lap_table(),
+                "series": self.series_table(),
+                "solver": {
+                    "status": s.status,
+                    "success": s.success,
+                    "iterations": s.iterations,
+                    "wall_s": s.wall_s,
+                    "build_s": s.build_s,
+                    "solve_s": s.solve_s,
+                },
+                "warnings": list(self.warnings),
+            }
+        )
+
+
+def _join(trajectories: list[PhaseTrajectory], *, linked: bool) -> dict[str, np.ndarray]:
+    """The phases' ride values and pedal force end to end.
+
+    With ``linked`` each later phase's first point (the previous phase's last) is dropped.
+    """
+    parts = []
+    for i, traj in enumerate(trajectories):
+        values = traj.phase.ride_values(traj.sigma, traj.states)
+        values["pedal_force_n"] = np.asarray(traj.control, dtype=float)
+        start = 1 if linked and i else 0
+        parts.append({k: np.asarray(v)[start:] for k, v in values.items()})
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def _quantities(
+    values: dict[str, np.ndarray], track: ca.Function, pvec: np.ndarray, *, clip: bool = False
+) -> dict[str, np.ndarray]:
+    """Every reported quantity along the ride, from the model at the given states.
+
+    With ``clip`` the force is held to the pedalling limit, which the NLP imposes at the
+    collocation points only (between them an interpolated force can pass it by a few W).
+    """
+    dist, speed, force = values["distance_m"], values["speed_com_mps"], values["pedal_force_n"]
+    tracks = np.asarray(track.map(dist.size)(dist[None, :], pvec))
+    xs = np.vstack([speed, values["w_prime_balance_j"]])
+    _, vw, aux = build_model().dynamics.map(dist.size)(xs, force[None, :], tracks, pvec)
+    aux = np.asarray(aux)
+
+    def named(name):
+        return aux[AUX_NAMES.index(name)]
+
+    if clip:
+        force = np.minimum(force, named("force_limit_n"))
+    return {
+        "time_s": values["time_s"],
+        "distance_m": dist,
+        "power_w": np.maximum(force * speed, 0.0),
+        "power_limit_w": named("power_limit_w"),
+        "speed_com_mps": speed,
+        "speed_wheel_mps": np.asarray(vw).ravel(),
+        "cadence_rpm": named("cadence_rpm"),
+        "lean_deg": 90 - np.degrees(named("alpha_rad")),
+        "camber_deg": named("camber_deg"),
+        "drag_force_n": named("drag_n"),
+        "rolling_force_n": named("rolling_n"),
+        "slip_ratio": named("slip_ratio"),
+        "w_prime_balance_j": values["w_prime_balance_j"],
+        "pedal_force_n": force,
+        "banking_deg": np.degrees(tracks[1]),
+    }
+
+
+def _splits(tr: Transcription, statement: OptimalControlProblem, x, pvec) -> tuple:
+    """The half-lap and lap splits: knots of the splits phase, so mesh values."""
+    pm = next(pm for pm in tr.phases if pm.phase.name == statement.splits_phase)
+    traj = next(t for t in tr.nodes(x, pvec) if t.phase.name == pm.phase.name)
+    knots = tr.knots(pm, pvec)
+    times = traj.phase.ride_values(knots, tr.unpack(x)[f"{pm.phase.name}.X"])["time_s"]
+    return tuple(
+        Split(float(knots[i]), float(times[i]), flag)
+        for i, flag in zip(pm.mesh.lap_marks, pm.mesh.lap_flags, strict=True)
+    )
+
+
+def optimal_pacing(
+    tr: Transcription, statement: OptimalControlProblem, raw: dict, stats: SolverStats
+) -> OptimalPacing:
+    """The ride a solved transcription describes (warns if the solve failed or tyres slip).
+
+    Parameters
+    ----------
+    tr : Transcription
+        The NLP solved.
+    statement : OptimalControlProblem
+        The statement for the problem solved (its parameters, track and phases).
+    raw : dict
+        IPOPT's solution (``x``, ``f``, multipliers) and the ``parameters`` vector.
+    stats : SolverStats
+        What IPOPT reported.
+    """
+    problem, pvec = statement.problem, raw["parameters"]
+    nodes = _quantities(_join(tr.nodes(raw["x"], pvec), linked=True), statement.track, pvec)
+    dense = _join(tr.dense(raw["x"], pvec, DENSE_POINTS), linked=False)
+    series = _quantities(dense, statement.track, pvec, clip=True)
+    splits = _splits(tr, statement, raw["x"], pvec)
+    finish = float(nodes["time_s"][-1])
+    found = []
+    if not stats.success:
+        found.append(f"solver did not converge: {stats.status}")
+        warnings.warn(
+            f"optimisation failed ({stats.status}); the result is the last iterate",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    friction = problem.bike.lateral_friction
+    slip = slip_intervals(nodes["distance_m"], nodes["slip_ratio"], friction)
+    if slip:
+        found.append(slip_message(slip, friction))
+        warnings.warn(found[-1], RuntimeWarning, stacklevel=3)
+    t, p = series["time_s"], series["power_w"]
+    work = np.concatenate([[0.0], np.cumsum(np.diff(t) * (p[1:] + p[:-1]) / 2)])
+    return OptimalPacing(
+        problem=problem,
+        finish_time_s=finish,
+        splits=splits,
+        laps=laps_from_splits(splits, t, work, finish=(problem.event.distance_m, finish)),
+        series=series,
+        warnings=tuple(found),
+        solver=stats,
+        start_phase_m=statement.start_phase_m,
+        nodes=nodes,
+        raw=raw,
+    )
