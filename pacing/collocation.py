@@ -17,10 +17,23 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from pacing import velodrome as track_geometry
+from pacing.mesh import Mesh, build_mesh, edges_with_half_lap, knot_positions
 from pacing.model import PARAMETER_NAMES
 from pacing.ocp import OptimalControlProblem, Phase, PhaseEnds
 from pacing.problem import Problem
+
+__all__ = [
+    "Collocation",
+    "Mesh",
+    "PhaseMesh",
+    "PhaseTrajectory",
+    "Transcription",
+    "build_mesh",
+    "collocation_matrices",
+    "edges_with_half_lap",
+    "knot_positions",
+    "lagrange_basis",
+]
 
 
 @dataclass(frozen=True)
@@ -63,20 +76,13 @@ class Collocation:
     smoothing: float = 1e-5
 
     def __post_init__(self):
-        if not isinstance(self.intervals, int) or not 16 <= self.intervals <= 20000:
-            raise ValueError(
-                f"collocation.intervals must be in [16, 20000], got {self.intervals!r}"
-            )
-        if not isinstance(self.degree, int) or not 1 <= self.degree <= 9:
-            raise ValueError(f"collocation.degree must be in [1, 9], got {self.degree!r}")
+        check_integer("collocation.intervals", self.intervals, 16, 20000)
+        check_integer("collocation.degree", self.degree, 1, 9)
         if self.scheme not in ("radau", "legendre"):
             raise ValueError(
                 f"collocation.scheme must be 'radau' or 'legendre', got {self.scheme!r}"
             )
-        if not isinstance(self.start_intervals, int) or not 2 <= self.start_intervals <= 200:
-            raise ValueError(
-                f"collocation.start_intervals must be in [2, 200], got {self.start_intervals!r}"
-            )
+        check_integer("collocation.start_intervals", self.start_intervals, 2, 200)
         check_number("collocation.smoothing", self.smoothing, 0.0, 1.0)
         check_number("collocation.first_lap_refinement", self.first_lap_refinement, 1.0, 20.0)
         start = self.start_phase_m
@@ -94,6 +100,12 @@ def check_number(name: str, value: object, low: float, high: float) -> None:
     number = isinstance(value, int | float) and not isinstance(value, bool)
     if not number or not math.isfinite(value) or not low <= value <= high:
         raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
+
+
+def check_integer(name: str, value: object, low: int, high: int) -> None:
+    """ValueError unless ``value`` is an integer (not a bool) in ``[low, high]``."""
+    if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
 
 
 def lagrange_basis(nodes: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -122,85 +134,6 @@ def collocation_matrices(degree: int, scheme: str):
         for r in range(n):
             c[j, r] = derivative(tau[r])
     return tau, c, d
-
-
-@dataclass(frozen=True)
-class Mesh:
-    """Race-phase knots as recipes that can be evaluated for any track geometry.
-
-    Knot ``k`` lies at ``P(lap_a, a) + frac (P(lap_b, b) - P(lap_a, a))`` where
-    ``P(lap, e) = lap * L + e-th edge`` (edges: the lap's piece boundaries with the half-lap
-    mark inserted at index 5), or the start-phase end (``e = -1``) or the finish (``e = -2``).
-    Written this way, knot positions are CasADi expressions of the bend radius and
-    transition length, so the optimum can be differentiated with respect to the geometry.
-    """
-
-    recipes: tuple[tuple[int, int, int, int, float], ...]
-    start_m: float
-    finish_m: float
-    lap_marks: tuple[int, ...]
-    """Knot indices of every half-lap mark."""
-    lap_flags: tuple[bool, ...]
-    """For each of ``lap_marks``: True at a whole lap."""
-
-
-def edges_with_half_lap(lap_length, bend_radius, transition_length) -> list:
-    """The lap's piece boundaries with the half-lap mark inserted at index 5."""
-    edges = track_geometry.breakpoints(lap_length, bend_radius, transition_length)
-    return [*edges[:5], lap_length / 2, *edges[5:]]
-
-
-def build_mesh(
-    problem: Problem, method: Collocation, start_m: float, finish_m: float | None = None
-) -> Mesh:
-    """Knots on every region boundary and half-lap mark; pieces shared out by length.
-
-    The mesh runs from ``start_m`` to ``finish_m`` (default the event's distance) [m].
-    """
-    v = problem.velodrome
-    lap = v.lap_length_m
-    edges = edges_with_half_lap(lap, v.bend_radius_m, v.transition_length_m)
-    finish = problem.event.distance_m if finish_m is None else finish_m
-    points = [(start_m, 0, -1)]
-    for i in range(math.ceil(finish / lap) + 1):
-        for j, e in enumerate(edges[:-1]):
-            if start_m + 1e-6 < i * lap + e < finish - 1e-6:
-                points.append((i * lap + e, i, j))
-    points.append((finish, 0, -2))
-    starts = np.array([pt[0] for pt in points[:-1]])
-    share = np.diff([pt[0] for pt in points]) * np.where(
-        starts < lap, method.first_lap_refinement, 1.0
-    )
-    counts = np.maximum(1, np.round(share / share.sum() * method.intervals)).astype(int)
-    recipes = []
-    for (_, la, ea), (_, lb, eb), n in zip(points[:-1], points[1:], counts, strict=True):
-        recipes += [(la, ea, lb, eb, k / n) for k in range(n)]
-    recipes.append((0, -2, 0, -2, 0.0))
-    marks = [(i, r[1] == 0) for i, r in enumerate(recipes) if r[4] == 0.0 and r[1] in (0, 5)]
-    half_laps = finish / (lap / 2)
-    if abs(half_laps - round(half_laps)) < 1e-9:
-        marks.append((len(recipes) - 1, round(half_laps) % 2 == 0))
-    return Mesh(
-        tuple(recipes), start_m, finish, tuple(i for i, _ in marks), tuple(f for _, f in marks)
-    )
-
-
-def knot_positions(mesh: Mesh, lap_length, bend_radius, transition_length) -> list:
-    """Knot positions [m], numbers or CasADi expressions of the geometry."""
-    edges = edges_with_half_lap(lap_length, bend_radius, transition_length)
-
-    def point(lap, index):
-        if index == -1:
-            return mesh.start_m + 0 * lap_length
-        if index == -2:
-            return mesh.finish_m + 0 * lap_length
-        return lap * lap_length + edges[index]
-
-    out = []
-    for la, ea, lb, eb, frac in mesh.recipes:
-        pa, pb = point(la, ea), point(lb, eb)
-        out.append(pa + frac * (pb - pa))
-    return out
 
 
 # --------------------------------------------------------------------------------------------

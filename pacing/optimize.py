@@ -20,7 +20,7 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
-from pacing.collocation import Collocation, Transcription, check_number
+from pacing.collocation import Collocation, Transcription, check_integer, check_number
 from pacing.ocp import (
     W_SCALE,
     OptimalControlProblem,
@@ -91,13 +91,7 @@ class IpoptSettings:
 
     def __post_init__(self):
         check_number("ipopt.tolerance", self.tolerance, 1e-14, 1e-2)
-        iterations = self.max_iterations
-        if not isinstance(iterations, int) or isinstance(iterations, bool):
-            iterations = None
-        if iterations is None or not 1 <= iterations <= 100000:
-            raise ValueError(
-                f"ipopt.max_iterations must be in [1, 100000], got {self.max_iterations!r}"
-            )
+        check_integer("ipopt.max_iterations", self.max_iterations, 1, 100000)
         if self.mu_strategy not in ("monotone", "adaptive"):
             raise ValueError(
                 f"ipopt.mu_strategy must be 'monotone' or 'adaptive', got {self.mu_strategy!r}"
