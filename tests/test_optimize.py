@@ -2,14 +2,16 @@
 
 import dataclasses
 import math
+import signal
 
 import casadi as ca
 import numpy as np
 import pytest
 
 from pacing import physics
-from pacing.optimize import Collocation, PacingOptimizer, optimize
+from pacing.optimize import Collocation, IpoptSettings, PacingOptimizer, optimize
 from pacing.problem import Event, Problem, Rider
+from pacing.velodrome import Velodrome
 
 DEFAULT = Collocation()
 
@@ -125,7 +127,7 @@ def test_incompatible_problem_needs_a_new_optimizer(default_optimizer):
 
 def test_failure_returns_last_iterate_and_warns():
     with pytest.warns(RuntimeWarning, match="optimisation failed"):
-        result = optimize(Problem(), Collocation(max_iterations=3))
+        result = optimize(Problem(), solver=IpoptSettings(max_iterations=3))
     assert not result.success
     assert "Maximum_Iterations" in result.solver.status
     assert np.isfinite(result.finish_time_s)
@@ -153,7 +155,7 @@ def test_flying_start_is_faster(default_result):
 
 
 def test_lap_schedule(default_result):
-    rows = default_result.lap_schedule()
+    rows = default_result.lap_table()
     assert len(rows) == 32
     assert sum(r["half_lap_s"] for r in rows) == pytest.approx(default_result.finish_time_s)
     laps = [r for r in rows if not math.isnan(r["lap_s"])]
@@ -169,8 +171,6 @@ def test_lap_schedule(default_result):
         ({"degree": 0}, "collocation.degree"),
         ({"scheme": "euler"}, "collocation.scheme must be 'radau' or 'legendre'"),
         ({"smoothing": -1.0}, "collocation.smoothing"),
-        ({"max_iterations": -1}, r"collocation.max_iterations must be in \[1, 100000\]"),
-        ({"tolerance": 0.0}, "collocation.tolerance"),
         ({"first_lap_refinement": 0.5}, "collocation.first_lap_refinement"),
         ({"start_phase_m": "10"}, "collocation.start_phase_m must be a length"),
     ],
@@ -178,6 +178,20 @@ def test_lap_schedule(default_result):
 def test_bad_collocation(kwargs, message):
     with pytest.raises(ValueError, match=message):
         Collocation(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"max_iterations": -1}, r"ipopt.max_iterations must be in \[1, 100000\]"),
+        ({"max_iterations": True}, r"ipopt.max_iterations must be in \[1, 100000\]"),
+        ({"tolerance": 0.0}, "ipopt.tolerance"),
+        ({"mu_strategy": "probing"}, "ipopt.mu_strategy must be 'monotone' or 'adaptive'"),
+    ],
+)
+def test_bad_ipopt_settings(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        IpoptSettings(**kwargs)
 
 
 def test_start_phase_must_lie_on_home_straight():
@@ -226,3 +240,91 @@ def test_even_pacing_after_the_start_is_slower(default_result):
     assert even.finished
     # Measured: 0.61 s slower (README). Half a second leaves room for the bisection.
     assert even.finish_time_s > default_result.finish_time_s + 0.5
+
+
+def test_track_without_a_home_straight_is_named():
+    # A lap exactly as long as its bends and transitions: straights of 0 m, no room for the
+    # time-domain start phase. The message names the track's geometry, not an option.
+    v = Velodrome()
+    lap = v.lap_length_m - 2 * v.straight_length_m
+    problem = dataclasses.replace(Problem(), velodrome=Velodrome(lap_length_m=lap))
+    assert problem.velodrome.straight_length_m == 0.0
+    with pytest.raises(ValueError, match="no home straight") as info:
+        PacingOptimizer(problem)
+    message = str(info.value)
+    assert "collocation" not in message and "\n" not in message
+    assert f"a lap of {lap:g} m" in message and "straights of 0.00 m" in message
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: PacingOptimizer("default"), "PacingOptimizer: problem must be a pacing.problem"),
+        (lambda: optimize(None), "optimize: problem must be a pacing.problem.Problem"),
+        (lambda: PacingOptimizer(Problem(), "radau"), "method must be a pacing.collocation"),
+        (lambda: optimize(Problem(), solver={"tol": 1}), "solver must be a pacing.optimize"),
+    ],
+)
+def test_wrong_argument_types_are_type_errors(call, message):
+    with pytest.raises(TypeError, match=message) as info:
+        call()
+    assert "\n" not in str(info.value)
+    if "problem must" in message:
+        assert "pacing.io.problems.load_problem" in str(info.value)
+
+
+def test_wrong_problem_type_in_solve(default_optimizer):
+    with pytest.raises(TypeError, match=r"solve: problem must be a pacing\.problem\.Problem"):
+        default_optimizer.solve("default")
+
+
+class _InterruptAt(ca.Callback):
+    """An IPOPT iteration callback that sends this process SIGINT at one iteration, as a
+    Ctrl-C in the terminal would while IPOPT iterates."""
+
+    def __init__(self, nlp, at: int):
+        ca.Callback.__init__(self)
+        self.sizes = (nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
+        self.at, self.calls = at, 0
+        self.construct("interrupt_at", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = {"f": 1, "x": self.sizes[0], "lam_x": self.sizes[0], "g": self.sizes[1]}
+        n |= {"lam_g": self.sizes[1], "p": self.sizes[2], "lam_p": self.sizes[2]}
+        return ca.Sparsity.dense(n[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg):
+        self.calls += 1
+        if self.calls == self.at:
+            signal.raise_signal(signal.SIGINT)
+        return [0]
+
+
+def test_ctrl_c_during_the_solve_raises_keyboard_interrupt():
+    # CasADi turns a KeyboardInterrupt into an IPOPT status (NonIpopt_Exception_Thrown);
+    # the optimiser must raise it again so `pacing optimize` exits 130 and `compare` stops.
+    optimizer = PacingOptimizer(Problem(), Collocation(intervals=16))
+    callback = _InterruptAt(optimizer.transcription.nlp, at=3)
+    options = {**optimizer.settings.options(), "iteration_callback": callback}
+    optimizer.solver = ca.nlpsol("interrupted", "ipopt", optimizer.transcription.nlp, options)
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt, match="optimisation interrupted"):
+        optimizer.solve(warm_start=False)
+    assert callback.calls == 3  # stopped at the interrupt, not at convergence
+    assert signal.getsignal(signal.SIGINT) is before
+    # The optimiser is still usable: the next solve runs to the end.
+    optimizer.solver = ca.nlpsol("again", "ipopt", optimizer.transcription.nlp, options)
+    callback.at = -1
+    assert optimizer.solve(warm_start=False).success
