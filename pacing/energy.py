@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pacing._backend import backend, is_symbolic
+from pacing.profile import check_power_samples
 
 __all__ = [
     "TauModel",
@@ -176,31 +177,10 @@ def _check_energy_inputs(func, time_s, power_w, cp_w, w_prime_j):
     """Validate the inputs of a W' balance model; return float arrays and numbers."""
     time_s = np.asarray(time_s, dtype=float)
     power_w = np.asarray(power_w, dtype=float)
-    if time_s.ndim != 1 or power_w.ndim != 1:
-        raise ValueError(
-            f"{func}: time_s and power_w must be 1-D, got shapes {time_s.shape} and {power_w.shape}"
-        )
-    if time_s.size != power_w.size:
-        raise ValueError(
-            f"{func}: time_s and power_w must have one length, got {time_s.size} and {power_w.size}"
-        )
-    if time_s.size < 2:
+    if time_s.size < 2 and time_s.ndim == 1 and time_s.shape == power_w.shape:
         raise ValueError(f"{func}: at least 2 samples are needed, got {time_s.size}")
-    for name, values, unit in (("time_s", time_s, "s"), ("power_w", power_w, "W")):
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            raise ValueError(f"{func}: {name}[{bad[0]}] = {values[bad[0]]} {unit} is not finite")
+    check_power_samples(f"{func}: ", time_s, power_w)
     step = np.diff(time_s)
-    bad = np.flatnonzero(step <= 0)
-    if bad.size:
-        i = bad[0] + 1
-        raise ValueError(
-            f"{func}: time_s must increase strictly; time_s[{i}] = {time_s[i]} s is not after "
-            f"time_s[{i - 1}] = {time_s[i - 1]} s"
-        )
-    bad = np.flatnonzero(power_w < 0)
-    if bad.size:
-        raise ValueError(f"{func}: power_w[{bad[0]}] = {power_w[bad[0]]} W is negative")
     cp = float(cp_w)
     if not (math.isfinite(cp) and cp > 0):
         raise ValueError(f"{func}: cp_w must be a finite number > 0 W, got {cp_w}")

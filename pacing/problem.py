@@ -9,9 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-import numpy as np
-
 from pacing import atmosphere, physics
+from pacing.profile import GenericProfile
 from pacing.velodrome import Velodrome
 
 
@@ -208,38 +207,6 @@ class Event:
                 )
         else:
             _check_range("event", "start_speed_mps", self.start_speed_mps, 1.0, 30.0)
-
-
-@dataclass(frozen=True)
-class GenericProfile:
-    """A generic pursuit power profile: power against time, linear between points.
-
-    The paper rides a generic profile where no measured one covers the race. Power is held at
-    the last value after the last point. The default is an estimate for the default rider: a
-    hard start easing to a steady power a little above CP.
-    """
-
-    time_s: tuple[float, ...] = (0.0, 4.0, 8.0, 14.0, 20.0, 30.0)
-    """Times of the profile's points [s], strictly increasing from 0."""
-    power_w: tuple[float, ...] = (1300.0, 1250.0, 1000.0, 750.0, 600.0, 538.0)
-    """Power at each point [W]."""
-
-    def __post_init__(self):
-        t = np.asarray(self.time_s, dtype=float)
-        p = np.asarray(self.power_w, dtype=float)
-        if t.ndim != 1 or t.size < 1 or t.size != p.size:
-            raise ValueError(
-                f"profile.time_s and profile.power_w must be lists of equal length >= 1, got "
-                f"{t.size} and {p.size} values"
-            )
-        if t[0] != 0 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
-            raise ValueError(f"profile.time_s must start at 0 and increase, got {list(t)}")
-        if np.any(p < 0) or np.any(p > 3500) or not np.all(np.isfinite(p)):
-            raise ValueError(f"profile.power_w must be in [0, 3500] W, got {list(p)}")
-
-    def power_at(self, time_s) -> np.ndarray:
-        """Power [W] at ``time_s`` (linear between points, held after the last)."""
-        return np.interp(time_s, self.time_s, self.power_w)
 
 
 @dataclass(frozen=True)

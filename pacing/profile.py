@@ -1,0 +1,287 @@
+"""Power profiles as the core sees them: measured samples and the generic pursuit profile.
+
+:class:`PowerProfile` is power against time from samples (a file's, once
+:mod:`pacing.io.power` has read it, or a plan's own); :class:`GenericProfile` is the
+problem's few-point estimate. Both give ``power_at(t)``, linear between points. Nothing here
+reads files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["GenericProfile", "PowerProfile", "check_power_samples"]
+
+
+def check_power_samples(prefix: str, time_s: np.ndarray, power_w: np.ndarray) -> None:
+    """Check power samples against time; ValueError naming the first bad one.
+
+    ``time_s`` and ``power_w`` must be 1-D float arrays of one length (at least one sample),
+    finite, time strictly increasing, power >= 0. Shared by :class:`PowerProfile` and the
+    W' balance models of :mod:`pacing.energy`.
+
+    Parameters
+    ----------
+    prefix : str
+        Start of every message: the owner, e.g. ``"PowerProfile."`` or
+        ``"w_prime_balance_integral: "``.
+    time_s : numpy.ndarray
+        Sample times [s].
+    power_w : numpy.ndarray
+        Power at each sample [W].
+    """
+    if time_s.ndim != 1 or power_w.ndim != 1:
+        raise ValueError(
+            f"{prefix}time_s and power_w must be 1-D, got shapes {time_s.shape} and {power_w.shape}"
+        )
+    if time_s.size != power_w.size:
+        raise ValueError(
+            f"{prefix}time_s and power_w must have one length, got {time_s.size} and {power_w.size}"
+        )
+    for name, values, unit in (("time_s", time_s, "s"), ("power_w", power_w, "W")):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise ValueError(f"{prefix}{name}[{bad[0]}] = {values[bad[0]]} {unit} is not finite")
+    bad = np.flatnonzero(np.diff(time_s) <= 0)
+    if bad.size:
+        i = bad[0] + 1
+        raise ValueError(
+            f"{prefix}time_s must increase strictly; time_s[{i}] = {time_s[i]} s is not after "
+            f"time_s[{i - 1}] = {time_s[i - 1]} s"
+        )
+    bad = np.flatnonzero(power_w < 0)
+    if bad.size:
+        raise ValueError(
+            f"{prefix}power_w[{bad[0]}] = {power_w[bad[0]]} W is negative; power must be >= 0"
+        )
+
+
+def _as_channel(name: str, values, n: int) -> np.ndarray | None:
+    """Validate an optional channel: 1-D, length n, NaN (missing) or finite >= 0."""
+    if values is None:
+        return None
+    array = np.array(values, dtype=float)
+    if array.shape != (n,):
+        raise ValueError(
+            f"PowerProfile.{name} must have one value per sample ({n}), got shape {array.shape}"
+        )
+    bad = np.flatnonzero(np.isinf(array) | (array < 0))
+    if bad.size:
+        raise ValueError(
+            f"PowerProfile.{name}[{bad[0]}] = {array[bad[0]]} must be >= 0 and finite "
+            f"(NaN marks a missing value)"
+        )
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class PowerProfile:
+    """Power against time, measured or generic, linearly interpolated between samples.
+
+    Build one with :meth:`from_points` or a reader (:func:`read_power_file`). The arrays are
+    read-only float copies. Profiles compare by identity (``eq=False``): compare arrays
+    with ``numpy.array_equal`` instead.
+    """
+
+    time_s: np.ndarray
+    """Sample times [s], strictly increasing, starting at 0 (the first sample)."""
+    power_w: np.ndarray
+    """Power at each sample [W], finite and >= 0."""
+    source: str = "generic"
+    """File path the samples came from, or ``"generic"``."""
+    notes: tuple[str, ...] = ()
+    """What was done to the data: columns used, records dropped, gaps, sampling."""
+    speed_mps: np.ndarray | None = None
+    """Measured speed at each sample [m/s] (NaN where missing), if the file has it."""
+    cadence_rpm: np.ndarray | None = None
+    """Measured cadence at each sample [rpm] (NaN where missing), if the file has it."""
+    distance_m: np.ndarray | None = None
+    """Measured distance at each sample [m] (NaN where missing), if the file has it."""
+
+    def __post_init__(self):
+        time_s = np.array(self.time_s, dtype=float)
+        power_w = np.array(self.power_w, dtype=float)
+        if time_s.size < 2 and time_s.ndim == 1 and time_s.shape == power_w.shape:
+            raise ValueError(
+                f"PowerProfile needs at least 2 samples, got {time_s.size} ({self.source})"
+            )
+        check_power_samples("PowerProfile.", time_s, power_w)
+        if time_s[0] != 0:
+            raise ValueError(
+                f"PowerProfile.time_s[0] must be 0 s (profiles start at t = 0), got "
+                f"{time_s[0]} s; subtract time_s[0] first"
+            )
+        if not isinstance(self.source, str):
+            raise ValueError(f"PowerProfile.source must be a str, got {self.source!r}")
+        notes = (self.notes,) if isinstance(self.notes, str) else tuple(self.notes)
+        if not all(isinstance(note, str) for note in notes):
+            raise ValueError(f"PowerProfile.notes must be strings, got {self.notes!r}")
+        time_s.setflags(write=False)
+        power_w.setflags(write=False)
+        object.__setattr__(self, "time_s", time_s)
+        object.__setattr__(self, "power_w", power_w)
+        object.__setattr__(self, "notes", notes)
+        for name in ("speed_mps", "cadence_rpm", "distance_m"):
+            object.__setattr__(self, name, _as_channel(name, getattr(self, name), time_s.size))
+
+    @classmethod
+    def from_points(
+        cls,
+        time_s,
+        power_w,
+        source: str = "generic",
+        *,
+        notes: tuple[str, ...] = (),
+        speed_mps=None,
+        cadence_rpm=None,
+        distance_m=None,
+    ) -> PowerProfile:
+        """Profile through given points.
+
+        Parameters
+        ----------
+        time_s : array_like
+            Sample times [s]: at least 2, finite, strictly increasing, the first 0.
+        power_w : array_like
+            Power at each time [W], finite and >= 0.
+        source : str
+            Where the points came from.
+        notes : tuple of str
+            Notes on the data.
+        speed_mps, cadence_rpm, distance_m : array_like, optional
+            Measured channels, one value per sample [m/s, rpm, m]; NaN where missing.
+
+        Raises
+        ------
+        ValueError
+            Naming the field and the first offending index and value.
+        """
+        return cls(time_s, power_w, source, tuple(notes), speed_mps, cadence_rpm, distance_m)
+
+    @property
+    def end_s(self) -> float:
+        """Time of the last sample [s]; :meth:`power_at` holds the last power after it."""
+        return float(self.time_s[-1])
+
+    @property
+    def duration_s(self) -> float:
+        """Time from the first to the last sample [s] (equal to ``end_s``, profiles start at 0)."""
+        return float(self.time_s[-1] - self.time_s[0])
+
+    @property
+    def mean_power_w(self) -> float:
+        """Time-weighted mean of the interpolated power over the profile [W] (trapezoid rule)."""
+        t, p = self.time_s, self.power_w
+        return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)) / self.duration_s)
+
+    def power_at(self, t) -> np.ndarray:
+        """Power at times ``t`` [W], interpolated linearly between samples.
+
+        Before t = 0 the first power and after :attr:`end_s` the last power is held (the
+        profile does not say what happens there; check ``t <= end_s`` where it matters).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times [s].
+
+        Returns
+        -------
+        numpy.ndarray
+            Power [W], of the shape of ``t``.
+        """
+        return np.asarray(np.interp(np.asarray(t, dtype=float), self.time_s, self.power_w))
+
+    def continued_with(self, other: PowerProfile, *, join_s: float = 1e-3) -> PowerProfile:
+        """Append ``other``, shifted to start at :attr:`end_s`, after this profile.
+
+        The result lasts ``self.duration_s + other.duration_s``. Both profiles have a sample
+        at ``end_s``: if their powers agree the two become one sample; otherwise this
+        profile's last sample moves ``join_s`` earlier, so power steps from one to the other
+        within ``join_s`` and is unchanged elsewhere. Measured channels present in only one
+        profile are NaN over the other.
+
+        Parameters
+        ----------
+        other : PowerProfile
+            The profile to append.
+        join_s : float
+            Duration of the step at the join [s], > 0 and shorter than the last interval of
+            this profile.
+
+        Returns
+        -------
+        PowerProfile
+            The joined profile; its notes are both profiles' notes and one on the join.
+        """
+        if not isinstance(other, PowerProfile):
+            raise ValueError(f"continued_with needs a PowerProfile, got {type(other).__name__}")
+        last_step = float(self.time_s[-1] - self.time_s[-2])
+        if not (0 < join_s < last_step):
+            raise ValueError(
+                f"continued_with: join_s must be in (0, {last_step:g}) s (the last interval "
+                f"of {self.source}), got {join_s}"
+            )
+        end = self.end_s
+        merge = self.power_w[-1] == other.power_w[0]
+        first = 1 if merge else 0
+        head_t = self.time_s.copy()
+        if not merge:
+            head_t[-1] = end - join_s
+        time_s = np.concatenate([head_t, other.time_s[first:] + end])
+        power_w = np.concatenate([self.power_w, other.power_w[first:]])
+        channels = {}
+        for name in ("speed_mps", "cadence_rpm", "distance_m"):
+            a, b = getattr(self, name), getattr(other, name)
+            if a is None and b is None:
+                channels[name] = None
+                continue
+            a = np.full(self.time_s.size, np.nan) if a is None else a
+            b = np.full(other.time_s.size, np.nan) if b is None else b
+            channels[name] = np.concatenate([a, b[first:]])
+        join = f"continued at t = {end:g} s with {other.source} ({other.duration_s:g} s" + (
+            ")" if merge else f"; power steps within {join_s:g} s at the join)"
+        )
+        notes = (*self.notes, join, *(f"{other.source}: {note}" for note in other.notes))
+        return PowerProfile(time_s, power_w, f"{self.source} + {other.source}", notes, **channels)
+
+    def __repr__(self) -> str:
+        return (
+            f"PowerProfile(source={self.source!r}, {self.time_s.size} samples, "
+            f"{self.duration_s:g} s, mean {self.mean_power_w:.1f} W)"
+        )
+
+
+@dataclass(frozen=True)
+class GenericProfile:
+    """A generic pursuit power profile: power against time, linear between points.
+
+    The paper rides a generic profile where no measured one covers the race. Power is held at
+    the last value after the last point. The default is an estimate for the default rider: a
+    hard start easing to a steady power a little above CP.
+    """
+
+    time_s: tuple[float, ...] = (0.0, 4.0, 8.0, 14.0, 20.0, 30.0)
+    """Times of the profile's points [s], strictly increasing from 0."""
+    power_w: tuple[float, ...] = (1300.0, 1250.0, 1000.0, 750.0, 600.0, 538.0)
+    """Power at each point [W]."""
+
+    def __post_init__(self):
+        t = np.asarray(self.time_s, dtype=float)
+        p = np.asarray(self.power_w, dtype=float)
+        if t.ndim != 1 or t.size < 1 or t.size != p.size:
+            raise ValueError(
+                f"profile.time_s and profile.power_w must be lists of equal length >= 1, got "
+                f"{t.size} and {p.size} values"
+            )
+        if t[0] != 0 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
+            raise ValueError(f"profile.time_s must start at 0 and increase, got {list(t)}")
+        if np.any(p < 0) or np.any(p > 3500) or not np.all(np.isfinite(p)):
+            raise ValueError(f"profile.power_w must be in [0, 3500] W, got {list(p)}")
+
+    def power_at(self, time_s) -> np.ndarray:
+        """Power [W] at ``time_s`` (linear between points, held after the last)."""
+        return np.interp(time_s, self.time_s, self.power_w)
