@@ -2,17 +2,35 @@
 
 :class:`PowerProfile` is power against time from samples (a file's, once
 :mod:`pacing.io.power` has read it, or a plan's own); :class:`GenericProfile` is the
-problem's few-point estimate. Both give ``power_at(t)``, linear between points. Nothing here
-reads files.
+problem's few-point estimate. Both give ``power_at(t)``, linear between points.
+:func:`power_source` turns either (or a measured one continued by the generic one) into
+what a simulation rides. Nothing here reads files.
 """
 
 from __future__ import annotations
 
+import math
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["GenericProfile", "PowerProfile", "check_power_samples"]
+if TYPE_CHECKING:
+    from pacing.problem import Problem
+
+__all__ = [
+    "PROFILE_HOLD_FRACTION",
+    "PROFILE_HOLD_MAX_S",
+    "ArgumentTypeError",
+    "GenericProfile",
+    "PowerProfile",
+    "PowerSource",
+    "check_power_samples",
+    "power_source",
+    "profile_hold_s",
+]
 
 
 def check_power_samples(prefix: str, time_s: np.ndarray, power_w: np.ndarray) -> None:
@@ -285,3 +303,102 @@ class GenericProfile:
     def power_at(self, time_s) -> np.ndarray:
         """Power [W] at ``time_s`` (linear between points, held after the last)."""
         return np.interp(time_s, self.time_s, self.power_w)
+
+
+# --------------------------------------------------------------------------------------------
+# What a simulation rides
+
+
+class ArgumentTypeError(TypeError, ValueError):
+    """An argument of the wrong type; a ValueError too, as these checks always raised one."""
+
+
+PROFILE_HOLD_MAX_S = 1.0
+"""Longest time a measured profile's last power is held to reach the finish [s]."""
+
+PROFILE_HOLD_FRACTION = 0.005
+"""Longest such hold as a fraction of the profile's duration (0.5 %)."""
+
+
+def profile_hold_s(profile: PowerProfile) -> float:
+    """How long past its last sample a measured profile's last power may be held [s].
+
+    ``min(PROFILE_HOLD_MAX_S, PROFILE_HOLD_FRACTION * profile.end_s)``: 1 s for a pursuit
+    (0.5 % of 250 s is 1.25 s), less for short profiles. A plan exported by ``pacing
+    optimize --csv`` ends at the optimiser's finish, which the simulator reaches a few ms
+    later; a ride that needs more than this to finish is not finished.
+    """
+    return min(PROFILE_HOLD_MAX_S, PROFILE_HOLD_FRACTION * profile.end_s)
+
+
+@dataclass(frozen=True)
+class PowerSource:
+    """The power a simulation rides: commanded power against time, and where it ends."""
+
+    power_at: Callable[[np.ndarray], np.ndarray]
+    """Commanded power [W] at an array of times [s]."""
+    stop_s: float
+    """End of the power [s] (inf if it never ends)."""
+    label: str
+    """What is ridden, for the result's ``power_source``."""
+    notes: tuple[str, ...]
+    """What was done to the power, in sentences."""
+    hold_s: float = 0.0
+    """How long after ``stop_s`` the last power may be held to reach the finish [s]."""
+
+
+def _generic_source(profile: GenericProfile, own: bool) -> PowerSource:
+    label = "generic profile of the problem" if own else "generic profile"
+    last_t, last_p = profile.time_s[-1], profile.power_w[-1]
+    note = (
+        f"power: {label}, {len(profile.time_s)} points, linear between them, held at "
+        f"{last_p:g} W after {last_t:g} s"
+    )
+    return PowerSource(profile.power_at, math.inf, label, (note,))
+
+
+def power_source(
+    problem: Problem,
+    power: PowerProfile | GenericProfile | None,
+    continue_with_generic: bool = False,
+) -> PowerSource:
+    """What :func:`pacing.simulate.simulate` rides: a profile, the generic one, or both joined.
+
+    Parameters are as for :func:`pacing.simulate.simulate`. A file name is a TypeError
+    saying to read it with :func:`pacing.io.power.read_power_file` first; anything else
+    that is neither a :class:`PowerProfile`, a :class:`GenericProfile` nor None is a
+    TypeError (also a ValueError) naming the type.
+    """
+    generic = problem.profile
+    if power is None or isinstance(power, GenericProfile):
+        return _generic_source(generic if power is None else power, power is None)
+    if isinstance(power, str | os.PathLike):
+        raise ArgumentTypeError(
+            f"power must be a PowerProfile, not a file name ({os.fspath(power)!r}): read it "
+            f"with pacing.io.power.read_power_file first"
+        )
+    if not isinstance(power, PowerProfile):
+        raise ArgumentTypeError(
+            f"power must be a PowerProfile, a GenericProfile or None (the problem's generic "
+            f"profile), got {type(power).__name__}"
+        )
+    end = power.end_s
+    notes = (
+        f"power: {power.source}, {power.time_s.size} samples over {end:g} s, mean "
+        f"{power.mean_power_w:.1f} W, linear between samples",
+        *(f"{power.source}: {note}" for note in power.notes),
+    )
+    if not continue_with_generic:
+        return PowerSource(power.power_at, end, power.source, notes, profile_hold_s(power))
+
+    def continued(t):
+        t = np.asarray(t, dtype=float)
+        return np.where(t <= end, power.power_at(t), generic.power_at(t))
+
+    after = float(generic.power_at(end))
+    notes += (
+        f"after the file ends at {end:g} s the problem's generic profile continues at the same "
+        f"race time (P(t) = generic(t) for t > {end:g} s; {after:g} W at the join"
+        + (", its held steady value)" if end >= generic.time_s[-1] else ")"),
+    )
+    return PowerSource(continued, math.inf, f"{power.source} + generic profile", notes)

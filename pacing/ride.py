@@ -39,6 +39,7 @@ __all__ = [
     "clock",
     "jsonable",
     "laps_from_splits",
+    "reached_text",
     "slip_intervals",
     "slip_message",
 ]
@@ -235,6 +236,21 @@ def laps_from_splits(
     return tuple(laps)
 
 
+def reached_text(reached_m: float, distance_m: float, decimals: int = 1) -> str:
+    """``"3,998.7 m of 4,000 m"``: how far a ride got, never rounded up to the distance.
+
+    ``reached_m`` gets at least ``decimals`` decimals, and more while a ride short of the
+    distance would print as the distance itself (3,999.96 m is ``"3,999.96 m"``, not
+    ``"4,000.0 m"``).
+    """
+    text = f"{reached_m:,.{decimals}f}"
+    while reached_m < distance_m and decimals < 9 and float(text.replace(",", "")) >= distance_m:
+        decimals += 1
+        text = f"{reached_m:,.{decimals}f}"
+    total = f"{distance_m:,.0f}" if float(distance_m).is_integer() else f"{distance_m:,}"
+    return f"{text} m of {total} m"
+
+
 # --------------------------------------------------------------------------------------------
 # Plain data
 
@@ -420,12 +436,21 @@ class Ride:
         ``half_lap_splits``, ``schedule`` (:meth:`lap_table`) and ``series``
         (:meth:`series_table`).
         """
+        return self.document(self.series_table())
+
+    def document(self, series: Mapping[str, Any]) -> dict[str, Any]:
+        """:meth:`to_dict` with the given series (a subclass's decimated ones, say)."""
         document = jsonable(self.summary())
         document["splits"] = jsonable(self.lap_rows())
         document["half_lap_splits"] = jsonable(self.splits)
         document["schedule"] = jsonable(self.lap_table())
-        document["series"] = jsonable(check_series(self.series_table()))
+        document["series"] = jsonable(check_series(series))
         return document
+
+    def file_comments(self) -> tuple[str, ...]:
+        """Header lines for a file of the series (problem, finish); subclasses say more."""
+        finish = "not finished" if self.finish_time_s is None else f"{self.finish_time_s:.4f} s"
+        return (f"pacing {type(self).__name__}: problem {self.problem_name}, finish {finish}",)
 
     def to_dataframe(self) -> pandas.DataFrame:
         """The series as a pandas DataFrame (needs the optional ``pandas`` package)."""

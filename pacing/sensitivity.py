@@ -35,15 +35,15 @@ Each gradient is also given per practical step (0.01 m^2 of CdA, 1 kg, 1 degC, 1
 
 When the problem has no measured air pressure the pressure comes from the altitude by
 eq. 14, and the report gives the venue altitude instead of the pressure, by the chain rule
-``dP/dh = -P ln(10) / 15500``. When the rider has no CdA (eq. 15's frontal area from height
-and mass), the rider-mass row includes the frontal area's growth with mass.
+through :func:`pacing.atmosphere.pressure_from_altitude`. When the rider has no CdA (eq. 15's
+frontal area from height and mass), the rider-mass row includes the frontal area's growth
+with mass, through :func:`pacing.physics.frontal_area`. Both derivatives are CasADi's, of
+those functions themselves.
 """
 
 from __future__ import annotations
 
 import enum
-import math
-import shutil
 import time
 import warnings
 from dataclasses import dataclass, replace
@@ -52,23 +52,24 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from pacing import physics
-from pacing.io.power import PowerProfile
-from pacing.model import PARAMETER_NAMES, parameter_vector
-from pacing.optimize import Collocation, PacingOptimizer
-from pacing.problem import Problem
-from pacing.simulate import (
+from pacing import atmosphere, physics
+from pacing.integrate import (
     CHUNK_S,
-    JIT_OPTIONS,
     RECORD_NAMES,
+    compiled_or_vm,
     hermite,
-    power_source,
+    hermite_crossing,
     record_function,
-    rollout_function,
-    simulate,
+    roll_out,
     step_function,
     time_limit_s,
 )
+from pacing.model import PARAMETER_NAMES, parameter_vector
+from pacing.optimize import Collocation, PacingOptimizer
+from pacing.problem import Problem
+from pacing.profile import PowerProfile, power_source
+from pacing.ride import reached_text
+from pacing.simulate import simulate
 
 __all__ = [
     "GRADIENT_DT_S",
@@ -310,6 +311,22 @@ def _per(unit: str) -> str:
 # From the model's gradient to the rows
 
 
+@cache
+def _pressure_slope() -> ca.Function:
+    """``h -> dP/dh`` [Pa/m]: CasADi's derivative of eq. 14 (``pressure_from_altitude``)."""
+    altitude = ca.SX.sym("h")
+    pressure = atmosphere.pressure_from_altitude(altitude)
+    return ca.Function("pressure_slope", [altitude], [ca.gradient(pressure, altitude)])
+
+
+@cache
+def _cda_slope() -> ca.Function:
+    """``(H, m, C_D) -> dCdA/dm`` [m^2/kg]: CasADi's, of ``C_D physics.frontal_area(H, m)``."""
+    height, mass, cd = ca.SX.sym("H"), ca.SX.sym("m"), ca.SX.sym("C_D")
+    cda = cd * physics.frontal_area(height, mass)
+    return ca.Function("cda_slope", [height, mass, cd], [ca.gradient(cda, mass)])
+
+
 def _rows(problem: Problem, gradient: np.ndarray) -> tuple[Sensitivity, ...]:
     """Rows from ``dT/dp`` over :data:`pacing.model.PARAMETER_NAMES`, with the chain rules."""
     grad = dict(zip(PARAMETER_NAMES, np.asarray(gradient, dtype=float), strict=True))
@@ -317,17 +334,14 @@ def _rows(problem: Problem, gradient: np.ndarray) -> tuple[Sensitivity, ...]:
     rider, env = problem.rider, problem.environment
     labels = {}
     if rider.cda_m2 is None:
-        # eq. 15: CdA = C_D (0.0293 H^0.725 m^0.425 + 0.0604) grows with the rider's mass.
-        area_slope = 0.425 * (physics.frontal_area(rider.height_m, rider.mass_kg) - 0.0604)
-        grad["rider_mass_kg"] += (
-            grad["cda_m2"] * rider.drag_coefficient * area_slope / rider.mass_kg
-        )
+        # eq. 15: CdA = C_D A(H, m) grows with the rider's mass.
+        d_cda_d_mass = _cda_slope()(rider.height_m, rider.mass_kg, rider.drag_coefficient)
+        grad["rider_mass_kg"] += grad["cda_m2"] * float(d_cda_d_mass)
         labels["rider_mass_kg"] = "rider mass (and eq. 15's frontal area)"
         labels["cda_m2"] = "drag area CdA (C_D x eq. 15's area)"
     if env.pressure_pa is None:
-        # eq. 14: P = 10^(5 - h/15500), dP/dh = -P ln(10) / 15500.
-        pressure = values["pressure_pa"]
-        grad["altitude_m"] = grad["pressure_pa"] * (-pressure * math.log(10) / 15500)
+        # eq. 14: the pressure follows the altitude.
+        grad["altitude_m"] = grad["pressure_pa"] * float(_pressure_slope()(env.altitude_m))
         values = {**values, "altitude_m": env.altitude_m}
         skip = "pressure_pa"
     else:
@@ -381,7 +395,6 @@ def _crossing_function(dt: float) -> ca.Function:
 
 
 _SWEEPS: dict[tuple[float, int], list] = {}
-_JIT_FAILED: list[str] = []
 
 
 def _adjoint_functions(dt: float, steps: int) -> tuple[ca.Function, ca.Function]:
@@ -433,28 +446,13 @@ def _adjoint_functions(dt: float, steps: int) -> tuple[ca.Function, ca.Function]
 
 
 def _compiled(sweep: ca.Function, dt: float, steps: int) -> ca.Function:
-    """``sweep`` JIT-compiled (gcc, simulate's options), or ``sweep`` itself if that fails."""
-    if _JIT_FAILED or shutil.which("gcc") is None:
-        return sweep
+    """``sweep`` compiled (:func:`pacing.integrate.compiled_or_vm`), or itself if it cannot be."""
     tag = f"{dt:.9g}".replace(".", "p").replace("-", "m")
-    n = len(PARAMETER_NAMES)
     args = [ca.MX.sym(sweep.name_in(i), sweep.sparsity_in(i)) for i in range(sweep.n_in())]
-    try:
-        compiled = ca.Function(
-            f"adjoint_sweep_{tag}_{steps}",
-            args,
-            sweep(*args),
-            sweep.name_in(),
-            sweep.name_out(),
-            JIT_OPTIONS,
-        )
-        # Evaluate once so that a compiler failure shows here, not in the caller.
-        pv = parameter_vector(Problem().parameters())
-        compiled(np.zeros(2), np.zeros(n), np.zeros((2, steps)), np.zeros((3, steps)), 0, pv)
-    except Exception as exc:  # any compiler or loader failure: the VM gives the same numbers
-        _JIT_FAILED.append(f"{type(exc).__name__}: {exc}")
-        return sweep
-    return compiled
+    named = ca.Function(
+        f"adjoint_sweep_{tag}_{steps}", args, sweep(*args), sweep.name_in(), sweep.name_out()
+    )
+    return compiled_or_vm(named)[0]
 
 
 def _states_of(result, dt: float) -> np.ndarray | None:
@@ -473,22 +471,12 @@ def _states_of(result, dt: float) -> np.ndarray | None:
 
 def _rollout_states(problem: Problem, power_at, dt: float, pv: np.ndarray) -> np.ndarray:
     """States ``[s, v]`` at every step until the distance is passed, as simulate rolls out."""
-    steps = max(1, round(CHUNK_S / dt))
-    rollout, _ = rollout_function(dt, steps)
     distance = problem.event.distance_m
-    limit = time_limit_s(distance)
-    x = np.array([0.0, problem.event.start_speed_mps])
-    states, k0 = [x[:, None]], 0
-    while x[0] < distance:
-        if k0 * dt > limit:
-            raise ValueError(f"the ride does not reach {distance:g} m; no finish to differentiate")
-        tk = (k0 + np.arange(steps)) * dt
-        power = np.vstack([power_at(tk), power_at(tk + dt / 2), power_at(tk + dt)])
-        xs = rollout(x, power, pv)[0].full()
-        states.append(xs)
-        k0 += steps
-        x = xs[:, -1]
-    return np.hstack(states)
+    x0 = [0.0, problem.event.start_speed_mps]
+    grid, _ = roll_out(x0, power_at, pv, dt, distance_m=distance, stop_s=time_limit_s(distance))
+    if grid.s[-1] < distance:
+        raise ValueError(f"the ride does not reach {distance:g} m; no finish to differentiate")
+    return np.vstack([grid.s, grid.v])
 
 
 def _simulation_gradient(
@@ -518,18 +506,13 @@ def _simulation_gradient(
     if not xk[0] < distance <= xk1[0]:
         raise ValueError(f"the states given do not cross {distance:g} m in step {k}")
 
-    # The crossing: Newton's method on the Hermite interpolant, kept inside [0, 1].
-    crossing = _crossing_function(dt)
+    # The crossing where simulate places it, then its derivatives there.
     pk, pk1 = float(power_at(k * dt)), float(power_at((k + 1) * dt))
-    tau, lo, hi = (distance - xk[0]) / (xk1[0] - xk[0]), 0.0, 1.0
-    for _ in range(60):
-        h, slope, *_ = crossing(tau, xk, xk1, pk, pk1, pv)
-        f, slope = float(h) - distance, float(slope)
-        if abs(f) <= 1e-13 * distance:
-            break
-        lo, hi = (tau, hi) if f < 0 else (lo, tau)
-        newton = tau - f / slope if slope != 0 else math.nan
-        tau = newton if lo < newton < hi else 0.5 * (lo + hi)
+    wheel = RECORD_NAMES.index("v_wheel_mps")
+    record = record_function()
+    mk, mk1 = (float(record(x, pw, pv)[wheel]) for x, pw in ((xk, pk), (xk1, pk1)))
+    tau = float(hermite_crossing(distance, dt, xk[0], xk1[0], mk, mk1))
+    crossing = _crossing_function(dt)
     _, slope, dh_xk, dh_xk1, dh_p = (
         np.asarray(v).ravel() for v in crossing(tau, xk, xk1, pk, pk1, pv)
     )
@@ -617,9 +600,6 @@ def simulation_sensitivities(
     ValueError
         If ``power`` is not a PowerProfile, ``dt`` is out of range, or the ride does not
         reach the finish (simulate's warning says where it ended).
-    RuntimeError
-        If the gradient's crossing does not reproduce simulate's finish time (the two would
-        then differentiate different procedures).
 
     Warns
     -----
@@ -632,19 +612,14 @@ def simulation_sensitivities(
     result = simulate(problem, power, dt=dt, continue_with_generic=continue_with_generic)
     if not result.finished:
         raise ValueError(
-            f"the ride ends after {result.distance_reached_m:,.1f} m of "
-            f"{result.distance_m:,.0f} m: no finish time to differentiate"
+            f"the ride ends after {reached_text(result.distance_reached_m, result.distance_m)}: "
+            f"no finish time to differentiate"
         )
     _warn_if_on_limit(result)
     started = time.perf_counter()
-    finish, gradient = _simulation_gradient(
+    _, gradient = _simulation_gradient(
         problem, power_at, result.dt_s, _states_of(result, result.dt_s)
     )
-    if abs(finish - result.finish_time_s) > 1e-9 * max(1.0, finish):
-        raise RuntimeError(
-            f"the sensitivities' rollout finishes at {finish:.12f} s but simulate at "
-            f"{result.finish_time_s:.12f} s; pacing.simulate's procedure has changed"
-        )
     rows = _rows(problem, gradient)
     return SensitivityReport(
         rows=rows,

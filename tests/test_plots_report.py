@@ -118,9 +118,15 @@ def test_ride_figures_have_units_on_every_axis(draw, which, request):
         matplotlib.pyplot.close(fig)
 
 
+def _without_problem(ride):
+    """A result that does not carry its problem (a SimulationResult now does, as a Ride)."""
+    return SimpleNamespace(series=ride.series, splits=ride.splits, finish_time_s=ride.finish_time_s)
+
+
 def test_simulation_result_needs_its_problem(ride):
     with pytest.raises(ValueError, match="pass problem="):
-        plots.power_speed_figure(ride)
+        plots.power_speed_figure(_without_problem(ride))
+    assert ride.problem == Problem()  # a SimulationResult carries the problem it rode
 
 
 def test_lap_average_says_which_laps(optimum, ride):
@@ -208,7 +214,8 @@ def test_schedule_rows_and_csv_match_the_optimum(optimum):
 
 def test_schedule_from_a_simulation_needs_the_lap_length(ride):
     with pytest.raises(ValueError, match="lap_length_m"):
-        report.schedule_rows(ride)
+        report.schedule_rows(_without_problem(ride))
+    assert report.schedule_rows(ride) == report.schedule_rows(ride, LAP)  # it carries it
     rows = report.schedule_rows(ride, LAP)
     assert rows[-1]["cumulative_s"] == pytest.approx(ride.finish_time_s, abs=1e-9)
 

@@ -14,6 +14,7 @@ import pytest
 from pacing import cli, physics
 from pacing.energy import TauModel
 from pacing.io.power import PowerProfile, read_csv, read_fit
+from pacing.io.results import write_ride_csv
 from pacing.model import PARAMETER_NAMES, parameter_vector
 from pacing.problem import Bike, Event, GenericProfile, Problem
 from pacing.simulate import (
@@ -348,7 +349,7 @@ def test_to_dict_and_csv_round_trip(default_ride, tmp_path):
     assert len(lengths) == 1 and lengths.pop() < default_ride.series["time_s"].size
     assert document["series"]["distance_m"][-1] == 4000.0  # the finish sample is kept
     json.dumps(document, allow_nan=False)
-    path = default_ride.write_csv(tmp_path / "ride.csv")
+    path = write_ride_csv(tmp_path / "ride.csv", default_ride, every_s=0.1)
     back = read_csv(path)  # the series CSV reads back as a power file
     np.testing.assert_allclose(back.power_w, document["series"]["power_w"], rtol=1e-9)
 

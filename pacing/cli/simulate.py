@@ -84,18 +84,23 @@ def run(args) -> int:
         print(f"  slip: none (|eq. 17 ratio| <= {friction:g})")
     for note in result.notes:
         print(f"  note: {note}")
-    for path, write in ((args.json, result.write_json), (args.csv, result.write_csv)):
-        if path:
-            print(f"  wrote {write(path)}")
+    if args.json or args.csv:
+        from pacing.io.results import write_ride_csv, write_ride_json
+
+        if args.json:
+            print(f"  wrote {write_ride_json(args.json, result)}")
+        if args.csv:
+            print(f"  wrote {write_ride_csv(args.csv, result, every_s=0.1)}")
     if args.plot:
         from pacing import plots
 
         print(f"  wrote {plots.save(plots.simulation_figure(result, problem), args.plot)}")
     if not result.finished:
+        from pacing.ride import reached_text
+
         raise CommandError(
-            f"the ride ends after {result.distance_reached_m:,.1f} m of "
-            f"{result.distance_m:,.0f} m (use --continue-generic to ride on with the generic "
-            f"profile)"
+            f"the ride ends after {reached_text(result.distance_reached_m, result.distance_m)} "
+            f"(use --continue-generic to ride on with the generic profile)"
         )
     return 0
 

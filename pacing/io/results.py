@@ -1,6 +1,7 @@
 """Writing results: JSON documents and CSV time series.
 
-Generic over what produced them (simulation or optimisation): a result is a dict of scalar
+:func:`write_ride_json` and :func:`write_ride_csv` write any :class:`pacing.ride.Ride`.
+Below them, generic over what produced them: a result is a dict of scalar
 summary values, a list of splits (dicts with at least ``distance_m`` and ``time_s``) and a
 dict of equal-length 1-D series keyed by name with the unit in the name (``time_s``,
 ``power_w``). Numbers are written as JSON numbers; NaN and infinities, which JSON does not
@@ -10,8 +11,6 @@ have, become ``null``.
 from __future__ import annotations
 
 import csv
-import dataclasses
-import enum
 import json
 import math
 import os
@@ -21,63 +20,18 @@ from typing import Any
 
 import numpy as np
 
+from pacing.ride import Ride, check_series, clock, jsonable
+
 __all__ = [
     "check_series",
     "clock",
     "jsonable",
     "result_document",
     "write_json",
+    "write_ride_csv",
+    "write_ride_json",
     "write_series_csv",
 ]
-
-
-def jsonable(value: Any) -> Any:
-    """``value`` as plain JSON data.
-
-    Numpy arrays and scalars become lists and numbers, NaN and infinities None, enums their
-    values, dataclasses and mappings dicts, tuples and other sequences lists, paths strings.
-    """
-    if isinstance(value, enum.Enum):
-        return jsonable(value.value)
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        number = float(value)
-        return number if math.isfinite(number) else None
-    if isinstance(value, str) or value is None:
-        return value
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    if isinstance(value, np.ndarray):
-        return [jsonable(v) for v in value.tolist()]
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, Mapping):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, Sequence | set | frozenset):
-        return [jsonable(v) for v in value]
-    raise ValueError(f"cannot write {type(value).__name__} {value!r} as JSON")
-
-
-def check_series(series: Mapping[str, Any]) -> dict[str, np.ndarray]:
-    """Series as 1-D numpy arrays of one length; ValueError naming the odd one out."""
-    arrays = {}
-    length = None
-    for name, values in series.items():
-        array = np.asarray(values)
-        if array.ndim != 1:
-            raise ValueError(f"series {name!r} must be 1-D, got shape {array.shape}")
-        if length is None:
-            length, first = array.size, name
-        elif array.size != length:
-            raise ValueError(
-                f"series {name!r} has {array.size} values but {first!r} has {length}; all "
-                f"series must have one length"
-            )
-        arrays[str(name)] = array
-    return arrays
 
 
 def result_document(
@@ -172,12 +126,22 @@ def write_series_csv(
     return path
 
 
-def clock(seconds: float | None, decimals: int = 3) -> str:
-    """``m:ss.sss`` for a time in seconds (``"-"`` for None or NaN)."""
-    if seconds is None or not math.isfinite(seconds):
-        return "-"
-    scale = 10**decimals
-    total = round(seconds * scale)
-    minutes, rest = divmod(total, 60 * scale)
-    width = 3 + decimals if decimals else 2
-    return f"{minutes}:{rest / scale:0{width}.{decimals}f}"
+def write_ride_json(path: str | os.PathLike, ride: Ride, **options: Any) -> Path:
+    """Write ``ride.to_dict(**options)`` (any :class:`pacing.ride.Ride`) as indented JSON.
+
+    ``options`` go to the ride's ``to_dict``, e.g. ``every_s`` for a simulation's series.
+    """
+    if not isinstance(ride, Ride):
+        raise TypeError(f"ride must be a pacing.ride.Ride, got {type(ride).__name__}")
+    return write_json(path, ride.to_dict(**options))
+
+
+def write_ride_csv(path: str | os.PathLike, ride: Ride, **options: Any) -> Path:
+    """Write a ride's series as CSV, its ``file_comments()`` as the ``#`` header.
+
+    ``options`` go to the ride's ``series_table``, e.g. ``every_s=0.1`` for a simulation
+    decimated to one row every 0.1 s.
+    """
+    if not isinstance(ride, Ride):
+        raise TypeError(f"ride must be a pacing.ride.Ride, got {type(ride).__name__}")
+    return write_series_csv(path, ride.series_table(**options), comments=ride.file_comments())

@@ -1,0 +1,448 @@
+"""Time integration of the model: the RK4 step, its roll-out, compiled code and crossings.
+
+One piece each, shared by the simulator (:mod:`pacing.simulate`) and the gradient through
+it (:mod:`pacing.sensitivity`), so that both integrate and place crossings the same way:
+
+- :func:`step_function`: one classic fourth-order Runge-Kutta step of
+  ``pacing.model.build_model().dynamics`` on the state (wheel distance ``s``,
+  centre-of-mass speed ``v``), the commanded power sampled at ``t``, ``t + dt/2`` and
+  ``t + dt`` and clipped to the pedalling limit inside each stage (``pedal_force``);
+- :func:`rollout_function` and :func:`roll_out`: the step rolled out with
+  ``Function.mapaccum`` over chunks of :data:`CHUNK_S` seconds until a distance or a time is
+  reached, compiled to native code when a compiler is available (:func:`compile_function`,
+  gcc ``-O2`` in a private temporary directory that is removed again, also when the compile
+  is interrupted), else run in CasADi's virtual machine;
+- :func:`hermite` and :func:`crossings`: where distance reaches given values, on the cubic
+  Hermite interpolant of distance against time through both ends of a step with the wheel
+  speeds there as slopes (fourth order, like the integrator).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from pacing.model import AUX_NAMES, PARAMETER_NAMES, build_model
+
+__all__ = [
+    "CHUNK_S",
+    "COMPILER_FLAGS",
+    "DT_RANGE_S",
+    "RECORD_NAMES",
+    "Grid",
+    "check_dt",
+    "compile_function",
+    "compiled_or_vm",
+    "crossings",
+    "hermite",
+    "hermite_crossing",
+    "jit_unavailable",
+    "record_function",
+    "roll_out",
+    "rollout_function",
+    "step_function",
+    "time_limit_s",
+]
+
+CHUNK_S = 20.0
+"""Duration of one rollout call [s]; a simulation calls it until the distance is reached."""
+
+COMPILER_FLAGS: tuple[str, ...] = ("-O2",)
+"""Flags given to gcc for compiled roll-outs and sweeps."""
+
+DT_RANGE_S: tuple[float, float] = (0.001, 1.0)
+"""Allowed RK4 and paper steps [s]. The floor: the default 4 km time has converged to a
+tenth of a microsecond at 0.00125 s (benchmarks/README.md), so finer steps buy nothing;
+they cost time and memory in proportion (``dt = 1e-5`` took 139 s, 13 GB and a 176 MB
+compiled roll-out), while 0.001 s rides 4 km in about 0.3 s."""
+
+RECORD_NAMES: tuple[str, ...] = ("v_wheel_mps", "accel_mps2", *AUX_NAMES)
+"""Quantities recorded at the start of each step: wheel speed, acceleration and the model's
+``aux`` output (:data:`pacing.model.AUX_NAMES`)."""
+
+REC: dict[str, int] = {name: i for i, name in enumerate(RECORD_NAMES)}
+"""Row of each of :data:`RECORD_NAMES` in a record."""
+
+_W_PRIME = PARAMETER_NAMES.index("w_prime_j")
+
+
+def check_dt(dt: float) -> float:
+    """``dt`` as a float in :data:`DT_RANGE_S`; TypeError or ValueError naming it."""
+    if isinstance(dt, bool) or not isinstance(dt, int | float | np.integer | np.floating):
+        raise TypeError(f"dt must be a number of seconds, got {type(dt).__name__} {dt!r}")
+    value = float(dt)
+    low, high = DT_RANGE_S
+    if not (math.isfinite(value) and low <= value <= high):
+        raise ValueError(f"dt must be in [{low:g}, {high:g}] s, got {dt!r}")
+    return value
+
+
+def time_limit_s(distance: float) -> float:
+    """Longest simulated time [s]: slower than 1 m/s on average is not a race."""
+    return 60.0 + distance / 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# The step
+
+
+def _stage(model, track: ca.Function, s, v, power, p):
+    """Wheel speed, acceleration and aux of the model at one state and commanded power."""
+    kb = track(s, p)
+    force = model.pedal_force(power, v, kb[0], p)
+    xdot, v_wheel, aux = model.dynamics(ca.vertcat(v, p[_W_PRIME]), force, kb, p)
+    return v_wheel, xdot[0], aux
+
+
+def _symbols():
+    x = ca.SX.sym("x", 2)
+    power = ca.SX.sym("power", 3)
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    return x, power, p
+
+
+def _build_step(dt: float, track: ca.Function | None) -> ca.Function:
+    model = build_model()
+    track = model.track if track is None else track
+    x, power, p = _symbols()
+    s, v = x[0], x[1]
+    ds1, dv1, aux = _stage(model, track, s, v, power[0], p)
+    ds2, dv2, _ = _stage(model, track, s + dt / 2 * ds1, v + dt / 2 * dv1, power[1], p)
+    ds3, dv3, _ = _stage(model, track, s + dt / 2 * ds2, v + dt / 2 * dv2, power[1], p)
+    ds4, dv4, _ = _stage(model, track, s + dt * ds3, v + dt * dv3, power[2], p)
+    s_next = s + dt / 6 * (ds1 + 2 * ds2 + 2 * ds3 + ds4)
+    v_next = v + dt / 6 * (dv1 + 2 * dv2 + 2 * dv3 + dv4)
+    # At rest with too little power the model's acceleration is negative (rolling resistance
+    # acts whatever the speed); a bicycle at rest stays at rest instead of rolling backwards.
+    x_next = ca.vertcat(ca.fmax(s_next, s), ca.fmax(v_next, 0))
+    record = ca.vertcat(ds1, dv1, aux)
+    return ca.Function(
+        "rk4_step",
+        [x, power, p],
+        [x_next, record],
+        ["x", "power", "p"],
+        ["x_next", "record"],
+        {"cse": True},
+    )
+
+
+_STEPS: dict[float, ca.Function] = {}
+_ROLLOUTS: dict[tuple[float, int, bool], tuple[ca.Function, str]] = {}
+_RECORD: list[ca.Function] = []
+_JIT_UNAVAILABLE: list[str] = []
+
+
+def step_function(dt: float, track: ca.Function | None = None) -> ca.Function:
+    """One classic RK4 step of the model as a CasADi function.
+
+    ``(x=[s, v], power=[P(t), P(t + dt/2), P(t + dt)], p) -> (x_next, record)``: wheel
+    distance ``s`` [m] and centre-of-mass speed ``v`` [m/s] after ``dt``, and the quantities
+    :data:`RECORD_NAMES` at the start of the step. Power is the commanded crank power [W],
+    clipped to the pedalling limit inside each stage; ``p`` is
+    :func:`pacing.model.parameter_vector`. Speed and distance may not decrease: a rider at
+    rest with too little power stays at rest.
+
+    Parameters
+    ----------
+    dt : float
+        Step [s], in :data:`DT_RANGE_S`.
+    track : casadi.Function, optional
+        ``(s, p) -> [kappa, beta]``; the velodrome of the parameters by default
+        (:attr:`pacing.model.Model.track`). Tests pass a straight or a constant bend.
+    """
+    dt = check_dt(dt)
+    if track is not None:
+        return _build_step(dt, track)
+    if dt not in _STEPS:
+        _STEPS[dt] = _build_step(dt, None)
+    return _STEPS[dt]
+
+
+def record_function() -> ca.Function:
+    """``(x=[s, v], power, p) -> record``: :data:`RECORD_NAMES` at one state (CasADi VM)."""
+    if not _RECORD:
+        model = build_model()
+        x, power, p = _symbols()
+        v_wheel, accel, aux = _stage(model, model.track, x[0], x[1], power[0], p)
+        _RECORD.append(
+            ca.Function(
+                "record",
+                [x, power[0], p],
+                [ca.vertcat(v_wheel, accel, aux)],
+                ["x", "power", "p"],
+                ["record"],
+            )
+        )
+    return _RECORD[0]
+
+
+# --------------------------------------------------------------------------------------------
+# Compiled code
+
+
+def compile_function(function: ca.Function) -> ca.Function:
+    """``function`` generated as C, compiled with gcc and loaded (``casadi.external``).
+
+    The source and library live in a private temporary directory, removed once the library
+    is loaded (or the compile failed or was interrupted), so nothing is left behind.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        If the compile is interrupted (Ctrl-C reaches gcc and this process).
+    subprocess.CalledProcessError, RuntimeError
+        If gcc or loading fails.
+    """
+    name = function.name()
+    directory = tempfile.mkdtemp(prefix="pacing_jit_")
+    try:
+        generator = ca.CodeGenerator(f"{name}.c")
+        generator.add(function)
+        source = generator.generate(directory + os.sep)
+        library = os.path.join(directory, f"{name}.so")
+        command = ["gcc", *COMPILER_FLAGS, "-fPIC", "-shared", source, "-o", library]
+        done = subprocess.run(command, capture_output=True, check=False)
+        if done.returncode == -signal.SIGINT:
+            raise KeyboardInterrupt
+        done.check_returncode()
+        return ca.external(name, library)
+    finally:
+        shutil.rmtree(directory, ignore_errors=True)
+
+
+def jit_unavailable() -> str | None:
+    """Why compiled code is not used in this process (no gcc, a failed compile), or None."""
+    return _JIT_UNAVAILABLE[0] if _JIT_UNAVAILABLE else None
+
+
+def compiled_or_vm(function: ca.Function) -> tuple[ca.Function, bool]:
+    """``function`` compiled (:func:`compile_function`), or itself if that cannot be done.
+
+    Returns the function and whether it is compiled. The first failure (no gcc on PATH, a
+    compiler or loader error) is remembered (:func:`jit_unavailable`) and no further compile
+    is tried in the process; an interrupt is not a failure and propagates.
+    """
+    if _JIT_UNAVAILABLE:
+        return function, False
+    if shutil.which("gcc") is None:
+        _JIT_UNAVAILABLE.append("no gcc on PATH")
+        return function, False
+    try:
+        return compile_function(function), True
+    except Exception as exc:  # any compiler or loader failure: the VM gives the same numbers
+        _JIT_UNAVAILABLE.append(f"{type(exc).__name__}: {exc}")
+        return function, False
+
+
+def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Function, str]:
+    """``steps`` RK4 steps of :func:`step_function` rolled out with ``Function.mapaccum``.
+
+    ``(x0=[s, v], power (3 x steps), p) -> (x (2 x steps), record (len(RECORD_NAMES) x
+    steps))``: the state after each step and the record at the start of each. Built once
+    per ``(dt, steps, jit)`` and cached for the process.
+
+    Parameters
+    ----------
+    dt : float
+        Step [s].
+    steps : int
+        Steps per call.
+    jit : bool
+        Compile with gcc (``-O2``, :func:`compiled_or_vm`). If no compiler is found or
+        compilation fails, the CasADi virtual machine is used instead, silently; the second
+        value returned says which.
+
+    Returns
+    -------
+    casadi.Function, str
+        The rollout and ``"casadi-jit"`` or ``"casadi-vm"``.
+    """
+    dt = check_dt(dt)
+    key = (dt, int(steps), bool(jit))
+    if key not in _ROLLOUTS:
+        rollout = step_function(dt).mapaccum("rk4_rollout", int(steps))
+        x0 = ca.MX.sym("x0", 2)
+        power = ca.MX.sym("power", 3, int(steps))
+        p = ca.MX.sym("p", len(PARAMETER_NAMES))
+        tag = f"{dt:.9g}".replace(".", "p").replace("-", "m")
+        wrapped = ca.Function(
+            f"rk4_rollout_{tag}_{int(steps)}", [x0, power, p], rollout(x0, power, p),
+            ["x0", "power", "p"], ["x", "record"],
+        )  # fmt: skip
+        function, compiled = compiled_or_vm(wrapped) if jit else (wrapped, False)
+        _ROLLOUTS[key] = (function, "casadi-jit" if compiled else "casadi-vm")
+    return _ROLLOUTS[key]
+
+
+# --------------------------------------------------------------------------------------------
+# Roll-out
+
+
+@dataclass
+class Grid:
+    """States and records of a ride at its step times ``t_k`` (the last one included)."""
+
+    t: np.ndarray
+    """Step times [s], ``(K+1,)``."""
+    s: np.ndarray
+    """Wheel distance [m], ``(K+1,)``."""
+    v: np.ndarray
+    """Centre-of-mass speed [m/s], ``(K+1,)``."""
+    rec: np.ndarray
+    """:data:`RECORD_NAMES` at each step time, ``(len(RECORD_NAMES), K+1)``."""
+    requested: np.ndarray
+    """Commanded power at each step time [W], ``(K+1,)``."""
+    hermite: bool
+    """Crossings on the Hermite interpolant (RK4) or linear within a step (the paper)."""
+
+
+def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done):
+    """Call ``rollout`` chunk by chunk from ``x`` until ``done(x, t)``; states and records.
+
+    Numpy arrays are bound to the function's buffers: no copies through ``casadi.DM``.
+    CasADi is column-major, so a ``(steps, n)`` C-ordered array is its ``(n, steps)`` matrix.
+    """
+    buffer, evaluate = rollout.buffer()
+    x0, power = np.empty(2), np.empty((steps, 3))
+    for i, array in enumerate((x0, power, pv)):
+        buffer.set_arg(i, memoryview(array))
+    states, records, k0 = [x[:, None]], [], 0
+    while True:
+        xs, rec = np.empty((steps, 2)), np.empty((steps, len(RECORD_NAMES)))
+        buffer.set_res(0, memoryview(xs))
+        buffer.set_res(1, memoryview(rec))
+        x0[:] = x
+        tk = (k0 + np.arange(steps)) * dt
+        power[:, 0] = power_at(tk)
+        power[:, 1] = power_at(tk + dt / 2)
+        power[:, 2] = power_at(tk + dt)
+        evaluate()
+        states.append(xs.T)
+        records.append(rec.T)
+        k0 += steps
+        x = xs[-1]
+        if done(x, k0 * dt):
+            return np.hstack(states), records
+
+
+def roll_out(
+    x0: Sequence[float],
+    power_at: Callable[[np.ndarray], np.ndarray],
+    pv: np.ndarray,
+    dt: float,
+    *,
+    distance_m: float,
+    stop_s: float,
+    jit: bool = True,
+) -> tuple[Grid, str]:
+    """RK4 from ``x0 = [s, v]`` until the distance is passed or ``stop_s`` is reached.
+
+    Rolls out whole chunks of :data:`CHUNK_S` seconds, so the grid usually runs past both.
+
+    Parameters
+    ----------
+    x0 : sequence of float
+        Start state: wheel distance [m] and centre-of-mass speed [m/s].
+    power_at : callable
+        Commanded power [W] at an array of times [s].
+    pv : numpy.ndarray
+        :func:`pacing.model.parameter_vector` of the problem (float64, contiguous).
+    dt : float
+        Step [s].
+    distance_m, stop_s : float
+        Stop once the wheels pass this distance [m] or the time passes this [s].
+    jit : bool
+        Compile the roll-out (:func:`rollout_function`).
+
+    Returns
+    -------
+    Grid, str
+        The states and records at every step time, and the back end used.
+    """
+    steps = max(1, round(CHUNK_S / dt))
+    rollout, backend = rollout_function(dt, steps, jit)
+    pv = np.ascontiguousarray(pv, dtype=float)
+    x = np.asarray(x0, dtype=float)
+    xs, records = _chunks(
+        rollout, x, power_at, pv, dt, steps, lambda x, t: x[0] >= distance_m or t >= stop_s
+    )
+    t = np.arange(xs.shape[1]) * dt
+    requested = power_at(t)
+    last = record_function()(xs[:, -1], requested[-1], pv).full()
+    rec = np.hstack([*records, last])
+    return Grid(t, xs[0], xs[1], rec, requested, True), backend
+
+
+# --------------------------------------------------------------------------------------------
+# Crossings
+
+
+def hermite(tau, h, y0, y1, m0, m1):
+    """Cubic Hermite interpolant over a step of length ``h`` at fraction ``tau``.
+
+    Values ``y0``, ``y1`` and slopes ``m0``, ``m1`` (per unit of the step's variable) at its
+    ends; returns the value and its derivative in ``tau``. Plain arithmetic, so it also
+    builds CasADi expressions.
+    """
+    t2, t3 = tau * tau, tau * tau * tau
+    value = (
+        (2 * t3 - 3 * t2 + 1) * y0
+        + (t3 - 2 * t2 + tau) * h * m0
+        + (-2 * t3 + 3 * t2) * y1
+        + (t3 - t2) * h * m1
+    )
+    slope = (
+        (6 * t2 - 6 * tau) * y0
+        + (3 * t2 - 4 * tau + 1) * h * m0
+        + (-6 * t2 + 6 * tau) * y1
+        + (3 * t2 - 2 * tau) * h * m1
+    )
+    return value, slope
+
+
+def hermite_crossing(targets, h, s0, s1, m0, m1) -> np.ndarray:
+    """Fraction ``tau`` in [0, 1] of a step at which :func:`hermite` reaches each target.
+
+    Newton's method kept inside a shrinking bracket (bisection when it leaves it), to
+    ``1e-13`` of the target. Arguments broadcast; targets must lie in ``(s0, s1]``.
+    """
+    targets = np.asarray(targets, dtype=float)
+    lo, hi = np.zeros_like(targets), np.ones_like(targets)
+    tau = (targets - s0) / (s1 - s0)
+    scale = np.maximum(np.abs(targets), 1.0)
+    for _ in range(60):
+        value, slope = hermite(tau, h, s0, s1, m0, m1)
+        f = value - targets
+        if np.all(np.abs(f) <= 1e-13 * scale):
+            break
+        lo = np.where(f < 0, tau, lo)
+        hi = np.where(f > 0, tau, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = tau - f / slope
+        inside = np.isfinite(newton) & (newton > lo) & (newton < hi)
+        tau = np.where(inside, newton, 0.5 * (lo + hi))
+    return tau
+
+
+def crossings(grid: Grid, targets) -> tuple[np.ndarray, np.ndarray]:
+    """Step index k and fraction tau in (0, 1] at which distance reaches each target.
+
+    On the Hermite interpolant for an RK4 grid, linearly within the step otherwise. Targets
+    must lie in ``(s[0], s[-1]]``.
+    """
+    targets = np.asarray(targets, dtype=float)
+    k = np.searchsorted(grid.s, targets, side="left") - 1
+    s0, s1 = grid.s[k], grid.s[k + 1]
+    if not grid.hermite:
+        return k, (targets - s0) / (s1 - s0)
+    vw = grid.rec[REC["v_wheel_mps"]]
+    return k, hermite_crossing(targets, grid.t[1] - grid.t[0], s0, s1, vw[k], vw[k + 1])

@@ -1,0 +1,258 @@
+"""From a roll-out to a ride: the end sample, splits, series, clipping and W' balance.
+
+The post-processing of :func:`pacing.simulate.simulate`, for either procedure's
+:class:`pacing.integrate.Grid` (RK4 or the paper's).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+
+from pacing import energy
+from pacing.integrate import REC, Grid, crossings, hermite, record_function, time_limit_s
+from pacing.problem import Problem
+from pacing.profile import PowerSource
+from pacing.ride import Split, WPrimeMinimum, reached_text
+
+__all__ = [
+    "SERIES_NAMES",
+    "check_finite",
+    "clipping",
+    "end_of_ride",
+    "hold_note",
+    "sample",
+    "series_of",
+    "splits_of",
+    "unfinished_message",
+    "w_prime_balances",
+    "w_prime_minimum",
+]
+
+SERIES_NAMES: tuple[str, ...] = (
+    "time_s",
+    "distance_m",
+    "power_w",
+    "power_requested_w",
+    "power_limit_w",
+    "speed_com_mps",
+    "speed_wheel_mps",
+    "lean_deg",
+    "camber_deg",
+    "rolling_force_n",
+    "drag_force_n",
+    "normal_force_n",
+    "slip_ratio",
+    "cadence_rpm",
+    "w_prime_balance_j",
+    "w_prime_balance_integral_j",
+    "region",
+)
+"""Names of :attr:`SimulationResult.series`, in order: :data:`pacing.ride.SERIES_NAMES` and
+the requested power, the normal force, the integral model's W' balance and the region."""
+
+_CLIP_TOLERANCE_W = 1e-6
+"""Requested minus applied power above which power counts as clipped [W]."""
+
+
+def series_of(problem, grid: Grid, end: dict, tau_model, tau_s):
+    """The series up to the end sample (read-only), both W' balances and their notes."""
+    n = end["k"] + 1  # grid points before the end sample
+    rec = np.hstack([grid.rec[:, :n], end["rec"][:, None]])
+    t = np.append(grid.t[:n], end["t"])
+    s = np.append(grid.s[:n], end["s"])
+    series = {
+        "time_s": t,
+        "distance_m": s,
+        "power_w": rec[REC["power_w"]],
+        "power_requested_w": np.append(grid.requested[:n], end["requested"]),
+        "power_limit_w": rec[REC["power_limit_w"]],
+        "speed_com_mps": np.append(grid.v[:n], end["v"]),
+        "speed_wheel_mps": rec[REC["v_wheel_mps"]],
+        "lean_deg": 90.0 - np.degrees(rec[REC["alpha_rad"]]),
+        "camber_deg": rec[REC["camber_deg"]],
+        "rolling_force_n": rec[REC["rolling_n"]],
+        "drag_force_n": rec[REC["drag_n"]],
+        "normal_force_n": rec[REC["normal_n"]],
+        "slip_ratio": rec[REC["slip_ratio"]],
+        "cadence_rpm": rec[REC["cadence_rpm"]],
+    }
+    check_finite(series)
+    differential, integral, notes = w_prime_balances(
+        t, series["power_w"], problem.rider, tau_model, tau_s
+    )
+    series["w_prime_balance_j"] = differential.balance_j
+    series["w_prime_balance_integral_j"] = integral.balance_j
+    series["region"] = problem.velodrome.region(s).astype(int)
+    return {name: _read_only(series[name]) for name in SERIES_NAMES}, differential, integral, notes
+
+
+def check_finite(series: dict[str, np.ndarray]) -> None:
+    """ValueError naming the first series that is not finite, where, and the power there."""
+    for name, values in series.items():
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            i = bad[0]
+            raise ValueError(
+                f"the simulation's {name} is not finite ({values[i]}) at t = "
+                f"{series['time_s'][i]:.3f} s, where {series['power_requested_w'][i]:.6g} W "
+                f"is asked for: the power is beyond anything the model can ride"
+            )
+
+
+def w_prime_balances(t, applied, rider, tau_model, tau_s):
+    """W' balance of the applied power by both models, and notes on how tau was found.
+
+    The W' models' own caveats (e.g. an undefined D_CP for a ride that never recovers, as in
+    most pursuits) describe the analysis, not the ride: they become notes, not warnings.
+    """
+    notes = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        differential = energy.w_prime_balance_differential(t, applied, rider.cp_w, rider.w_prime_j)
+        integral = energy.w_prime_balance_integral(
+            t, applied, rider.cp_w, rider.w_prime_j, tau_model, tau_s=tau_s
+        )
+    notes.extend(str(w.message) for w in caught)
+    if tau_s is not None:
+        notes.append(f"integral W' model: tau = {tau_s:g} s as given")
+    elif integral.d_cp_w is not None:
+        notes.append(
+            f"integral W' model: D_CP = {integral.d_cp_w:.1f} W (CP minus the mean power below "
+            f"CP) gives tau = {integral.tau_s:.0f} s ({tau_model.value})"
+        )
+    return differential, integral, notes
+
+
+# --------------------------------------------------------------------------------------------
+# The end of the ride and the crossings
+
+
+def sample(grid: Grid, k: int, tau: float, pv, power_at) -> dict[str, Any]:
+    """State and record at ``t_k + tau dt`` (Hermite for RK4, linear for the paper)."""
+    h = grid.t[k + 1] - grid.t[k]
+    t = grid.t[k] + tau * h
+    requested = float(power_at(t))
+    if grid.hermite:
+        vw, acc = grid.rec[REC["v_wheel_mps"]], grid.rec[REC["accel_mps2"]]
+        s, _ = hermite(tau, h, grid.s[k], grid.s[k + 1], vw[k], vw[k + 1])
+        v, _ = hermite(tau, h, grid.v[k], grid.v[k + 1], acc[k], acc[k + 1])
+        v = max(float(v), 0.0)
+        rec = record_function()([s, v], requested, pv).full().ravel()
+    else:
+        s = grid.s[k] + tau * (grid.s[k + 1] - grid.s[k])
+        v = grid.v[k] + tau * (grid.v[k + 1] - grid.v[k])
+        rec = grid.rec[:, k] + tau * (grid.rec[:, k + 1] - grid.rec[:, k])
+        rec[REC["v_wheel_mps"]] = grid.rec[REC["v_wheel_mps"], k]  # the step's wheel speed
+    return {"k": k, "t": float(t), "s": float(s), "v": float(v), "requested": requested, "rec": rec}
+
+
+def end_of_ride(grid: Grid, problem: Problem, source: PowerSource, pv) -> tuple[dict, bool]:
+    """The end sample (finish, or where the power or the time limit ends) and if finished.
+
+    The finish counts if it falls before the power ends, or within ``source.hold_s`` after.
+    """
+    distance = problem.event.distance_m
+    limit = time_limit_s(distance)
+    if grid.s[-1] >= distance:
+        steps, fractions = crossings(grid, [distance])
+        k, tau = int(steps[0]), float(fractions[0])
+        if grid.t[k] + tau * (grid.t[k + 1] - grid.t[k]) <= min(
+            source.stop_s + source.hold_s, limit
+        ):
+            end = sample(grid, k, tau, pv, source.power_at)
+            end["s"] = float(distance)  # the crossing is solved to 1e-13 m
+            return end, True
+    t_stop = min(source.stop_s, limit, grid.t[-1])
+    k = max(int(np.searchsorted(grid.t, t_stop, side="left")) - 1, 0)
+    tau = float((t_stop - grid.t[k]) / (grid.t[k + 1] - grid.t[k]))
+    return sample(grid, k, tau, pv, source.power_at), False
+
+
+def hold_note(end: dict, source: PowerSource, finished: bool) -> list[str]:
+    """A note when the finish came within the hold after the profile's last sample."""
+    if not (finished and end["t"] > source.stop_s):
+        return []
+    held = end["t"] - source.stop_s
+    return [
+        f"the power profile ends {held:.3g} s before the finish: its last power, "
+        f"{end['requested']:g} W, is held to the finish (at most {source.hold_s:.3g} s is held)"
+    ]
+
+
+def unfinished_message(end: dict, source: PowerSource, distance: float, paper: bool) -> str:
+    """The warning for a ride that ends short: where, and why (power, speed, time limit)."""
+    where = reached_text(end["s"], distance, decimals=0)
+    if end["t"] >= source.stop_s - 1e-9:
+        return f"power profile ends at {end['t']:.1f} s after {where}"
+    if paper and not end["v"] > 0:
+        return (
+            f"paper procedure: speed fell to zero at {end['t']:.2f} s after {where} "
+            f"(F_T = eta P / v cannot continue)"
+        )
+    return f"not finished after {end['t']:.0f} s (the time limit): {where}"
+
+
+def splits_of(grid, lap_length, end, finished) -> tuple[tuple[Split, ...], tuple[Split, ...]]:
+    """Half-lap and lap splits, and kilometre splits, up to the distance reached."""
+    reached = end["s"]
+
+    def times(targets):
+        if targets.size == 0:
+            return targets
+        k, tau = crossings(grid, targets)
+        crossed = grid.t[k] + tau * (grid.t[k + 1] - grid.t[k])
+        # the finish is the end sample's time exactly
+        return np.where(finished & (np.abs(targets - reached) < 1e-9), end["t"], crossed)
+
+    half = lap_length / 2
+    targets = half * np.arange(1, math.floor(reached / half + 1e-9) + 1)
+    splits = tuple(
+        Split(float(d), float(ts), bool(i % 2 == 1))
+        for i, (d, ts) in enumerate(zip(targets, times(targets), strict=True))
+    )
+    km = 1000.0 * np.arange(1, math.floor(reached / 1000.0 + 1e-9) + 1)
+    kilometres = tuple(
+        Split(float(d), float(ts), bool(abs(d / lap_length - round(d / lap_length)) < 1e-9))
+        for d, ts in zip(km, times(km), strict=True)
+    )
+    return splits, kilometres
+
+
+def clipping(series, dt) -> tuple[float, float, list[str]]:
+    """Time and energy the pedalling limit cut from the requested power, and a note."""
+    t, requested, applied = series["time_s"], series["power_requested_w"], series["power_w"]
+    cut = np.maximum(requested - applied, 0.0)
+    clipped = (cut > _CLIP_TOLERANCE_W * np.maximum(1.0, requested))[:-1]
+    seconds = float(np.sum(np.diff(t)[clipped]))
+    joules = float(np.sum(0.5 * (cut[1:] + cut[:-1]) * np.diff(t)))
+    if seconds == 0:
+        return 0.0, joules, []
+    when = t[:-1][clipped]
+    note = (
+        f"the pedalling limit cut the requested power for {seconds:.2f} s ({joules:,.0f} J) "
+        f"between t = {when[0]:.2f} s and {when[-1] + dt:.2f} s"
+    )
+    return seconds, joules, [note]
+
+
+def _read_only(values) -> np.ndarray:
+    array = np.array(values)
+    array.setflags(write=False)
+    return array
+
+
+def w_prime_minimum(balance: energy.WPrimeBalance, distance: np.ndarray) -> WPrimeMinimum:
+    """The lowest point of a W' balance, with the race distance ``distance`` [m] there."""
+    i = balance.index_of_minimum
+    return WPrimeMinimum(
+        balance_j=balance.minimum_j,
+        time_s=balance.time_of_minimum_s,
+        distance_m=float(distance[i]),
+        fraction_used=balance.fraction_used,
+        model=balance.model,
+        tau_s=balance.tau_s,
+    )
