@@ -19,6 +19,7 @@ from pacing.profile import PowerSource
 from pacing.ride import Split, WPrimeMinimum, reached_text
 
 __all__ = [
+    "MAX_SPEED_MPS",
     "SERIES_NAMES",
     "check_finite",
     "clipping",
@@ -86,20 +87,33 @@ def series_of(problem, grid: Grid, end: dict, tau_model, tau_s):
     )
     series["w_prime_balance_j"] = differential.balance_j
     series["w_prime_balance_integral_j"] = integral.balance_j
+    check_finite(series)
     series["region"] = problem.velodrome.region(s).astype(int)
     return {name: _read_only(series[name]) for name in SERIES_NAMES}, differential, integral, notes
 
 
+MAX_SPEED_MPS = 100.0
+"""Highest speed a simulation may reach [m/s] (360 km/h, some four times the fastest track
+cycling): beyond it the model's numbers mean nothing, and the requested power is absurd."""
+
+
 def check_finite(series: dict[str, np.ndarray]) -> None:
-    """ValueError naming the first series that is not finite, where, and the power there."""
+    """ValueError naming the first series that is not finite, where, and the power there.
+
+    A centre-of-mass speed over :data:`MAX_SPEED_MPS` counts as not finite.
+    """
+    speed = np.asarray(series["speed_com_mps"])
     for name, values in series.items():
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            i = bad[0]
+        bad = ~np.isfinite(values)
+        if name == "speed_com_mps":
+            bad |= speed > MAX_SPEED_MPS
+        if bad.any():
+            i = int(np.argmax(bad))
+            what = "is not finite" if not np.isfinite(values[i]) else f"exceeds {MAX_SPEED_MPS:g}"
             raise ValueError(
-                f"the simulation's {name} is not finite ({values[i]}) at t = "
-                f"{series['time_s'][i]:.3f} s, where {series['power_requested_w'][i]:.6g} W "
-                f"is asked for: the power is beyond anything the model can ride"
+                f"the simulation's {name} {what} ({values[i]:.6g}) at t = "
+                f"{series['time_s'][i]:.3f} s, where {series['power_requested_w'][i]:.6g} W is "
+                f"asked for: the power is beyond anything the model can ride"
             )
 
 

@@ -34,6 +34,7 @@ where it ends.
 from __future__ import annotations
 
 import enum
+import math
 import time
 import warnings
 from dataclasses import dataclass
@@ -320,20 +321,22 @@ def simulate(
     """
     started = time.perf_counter()
     dt = _check_arguments(problem, dt, paper, continue_with_generic, tau_model, tau_s, jit)
-    source = power_source(problem, power, continue_with_generic)
-    pv = parameter_vector(problem.parameters())
-    distance = problem.event.distance_m
-    stop = min(source.stop_s + source.hold_s, time_limit_s(distance))
-    if paper:
-        grid, backend = paper_grid(problem, source.power_at, dt, stop), "numpy"
-    else:
-        x0 = [0.0, problem.event.start_speed_mps]
-        grid, backend = roll_out(
-            x0, source.power_at, pv, dt, distance_m=distance, stop_s=stop, jit=jit
-        )
-    end, finished = end_of_ride(grid, problem, source, pv)
-    return _result(problem, source, grid, end, finished, backend, dt, paper, jit,
-                   tau_model, tau_s, started)  # fmt: skip
+    # An absurd power (1e300 W) may overflow on the way: the result's checks refuse it.
+    with np.errstate(over="ignore", invalid="ignore"):
+        source = power_source(problem, power, continue_with_generic)
+        pv = parameter_vector(problem.parameters())
+        distance = problem.event.distance_m
+        stop = min(source.stop_s + source.hold_s, time_limit_s(distance))
+        if paper:
+            grid, backend = paper_grid(problem, source.power_at, dt, stop), "numpy"
+        else:
+            x0 = [0.0, problem.event.start_speed_mps]
+            grid, backend = roll_out(
+                x0, source.power_at, pv, dt, distance_m=distance, stop_s=stop, jit=jit
+            )
+        end, finished = end_of_ride(grid, problem, source, pv)
+        return _result(problem, source, grid, end, finished, backend, dt, paper, jit,
+                       tau_model, tau_s, started)  # fmt: skip
 
 
 def _check_type(name: str, value: Any, kinds: type | tuple[type, ...], expected: str) -> None:
@@ -369,6 +372,12 @@ def _result(problem, source, grid, end, finished, backend, dt, paper, jit, tau_m
         notes.append(_paper_note(problem, dt))
     else:
         clipped_time, clipped_energy, clip_note = clipping(series, dt)
+        if not math.isfinite(clipped_energy):
+            raise ValueError(
+                f"the requested work the pedalling limit cut is not finite (up to "
+                f"{np.max(series['power_requested_w']):.6g} W asked for): the power is beyond "
+                f"anything the model can ride"
+            )
         notes.extend(clip_note)
         if backend == "casadi-vm" and jit and jit_unavailable():
             notes.append(f"RK4 rollout ran in the CasADi VM (JIT unavailable: {jit_unavailable()})")

@@ -4,6 +4,10 @@ convergence, energy conservation, power files and the command line."""
 import dataclasses
 import json
 import math
+import shutil
+import signal
+import subprocess
+import tempfile
 import warnings
 from pathlib import Path
 
@@ -415,3 +419,164 @@ def test_generic_profile_as_power_argument():
     b = simulate(dataclasses.replace(Problem(), profile=profile))
     assert a.finished and a.finish_time_s == b.finish_time_s
     assert a.power_source == "generic profile"
+
+
+# ------------------------------------------------------------------------------------------
+# a profile that ends just before the finish (the optimiser's plan replayed)
+
+
+def test_optimised_plan_replays_to_the_finish(tmp_path, capsys):
+    # The user's round trip: the plan's CSV ends at the optimiser's finish, which the
+    # simulator reaches a few ms later; the last power is held for that and the ride finishes.
+    plan = tmp_path / "plan.csv"
+    assert cli.main(["optimize", "--csv", str(plan)]) == 0
+    status = cli.main(["simulate", "--power", str(plan)])
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    assert "finish 4:" in captured.out and "is held to the finish" in captured.out
+
+
+def _ends_before_the_finish(ride, early_s):
+    """The ride's requested power as samples, ending ``early_s`` before its finish."""
+    t = np.append(np.arange(0.0, ride.finish_time_s - early_s, 0.5), ride.finish_time_s - early_s)
+    power = np.interp(t, ride.series["time_s"], ride.series["power_requested_w"])
+    return PowerProfile.from_points(t, power, "early")
+
+
+def test_profile_ending_within_the_hold_finishes(default_ride):
+    power = _ends_before_the_finish(default_ride, 0.002)
+    result = simulate(Problem(), power)
+    # the same power as the generic ride up to 2 ms before its finish, held after that:
+    # the generic profile is flat there (538 W), so the finish is the same to round-off
+    assert result.finished and result.warnings == ()
+    assert result.finish_time_s == pytest.approx(default_ride.finish_time_s, abs=1e-6)
+    assert any("ends 0.002 s before the finish" in note for note in result.notes)
+
+
+def test_profile_ending_beyond_the_hold_does_not_finish(default_ride):
+    # 1.2 s early is more than the 1 s hold (min(1 s, 0.5 % of 250 s = 1.25 s)): the ride
+    # stops where the file ends, some 20 m short (at about 16.6 m/s)
+    power = _ends_before_the_finish(default_ride, 1.2)
+    with pytest.warns(RuntimeWarning, match=r"power profile ends at [\d.]+ s after 3,98\d m"):
+        result = simulate(Problem(), power)
+    assert not result.finished
+    assert result.time_reached_s == pytest.approx(default_ride.finish_time_s - 1.2, abs=1e-9)
+    assert 3975.0 < result.distance_reached_m < 3985.0
+
+
+def test_distance_reached_is_never_printed_as_the_distance():
+    from pacing.ride import reached_text
+
+    assert reached_text(3998.7, 4000.0) == "3,998.7 m of 4,000 m"
+    assert reached_text(3999.96, 4000.0) == "3,999.96 m of 4,000 m"  # not "4,000.0"
+    assert reached_text(3999.9996, 4000.0) == "3,999.9996 m of 4,000 m"
+    assert reached_text(517.64, 4000.0, decimals=0) == "518 m of 4,000 m"
+    assert reached_text(4000.0, 4000.0) == "4,000.0 m of 4,000 m"
+
+
+# ------------------------------------------------------------------------------------------
+# Ctrl-C while the roll-out is compiled
+
+
+def _jit_dirs():
+    return set(Path(tempfile.gettempdir()).glob("pacing_jit_*"))
+
+
+def _small_function(name):
+    x = ca.SX.sym("x")
+    return ca.Function(name, [x], [2 * x])
+
+
+def test_interrupted_compile_leaves_no_files_and_propagates(monkeypatch):
+    from pacing import integrate
+
+    before = _jit_dirs()
+
+    def interrupted(*args, **kwargs):
+        assert Path(args[0][-3]).exists()  # the C source is written when gcc is called
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(integrate.subprocess, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        integrate.compile_function(_small_function("interrupted"))
+    assert _jit_dirs() == before
+
+    # gcc killed by the SIGINT of a Ctrl-C, the interrupt not yet seen here: the same
+    def killed(command, **kwargs):
+        return subprocess.CompletedProcess(command, -signal.SIGINT, b"", b"")
+
+    monkeypatch.setattr(integrate.subprocess, "run", killed)
+    if shutil.which("gcc") is None:
+        pytest.skip("no gcc: compiled_or_vm compiles nothing")
+    with pytest.raises(KeyboardInterrupt):
+        integrate.compiled_or_vm(_small_function("killed"))
+    assert _jit_dirs() == before
+    assert integrate.jit_unavailable() is None or "no gcc" in integrate.jit_unavailable()
+
+
+def test_interrupted_compile_stops_the_simulation(monkeypatch):
+    from pacing import integrate
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no gcc: nothing is compiled")
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(integrate.subprocess, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):  # not a silent fall-back to the VM
+        simulate(Problem(), dt=0.0437)
+
+
+def test_compiled_function_leaves_no_files():
+    from pacing import integrate
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no gcc: nothing is compiled")
+    before = _jit_dirs()
+    compiled = integrate.compile_function(_small_function("doubled"))
+    assert _jit_dirs() == before
+    assert float(compiled(3.0)) == 6.0  # loaded, and still callable with its files gone
+
+
+# ------------------------------------------------------------------------------------------
+# wrong types, a step below the floor, absurd power
+
+
+@pytest.mark.parametrize(
+    ("arguments", "match"),
+    [
+        ({"tau_s": "100"}, "tau_s must be a number of seconds, got str '100'"),
+        ({"dt": "0.05"}, "dt must be a number of seconds, got str"),
+        ({"paper": 1}, "paper must be True or False, got int 1"),
+        ({"jit": None}, "jit must be True or False, got NoneType"),
+    ],
+)
+def test_wrong_argument_types_are_type_errors(arguments, match):
+    with pytest.raises(TypeError, match=match):
+        simulate(Problem(), **arguments)
+
+
+def test_wrong_problem_and_a_file_name_are_type_errors():
+    with pytest.raises(TypeError, match="problem must be a Problem"):
+        simulate("default")
+    with pytest.raises(TypeError, match=r"read it with pacing\.io\.power\.read_power_file"):
+        simulate(Problem(), "ride.fit")
+    with pytest.raises(TypeError, match="not a file name"):
+        simulate(Problem(), Path("ride.fit"))
+
+
+def test_dt_below_the_floor_is_refused_in_one_line():
+    with pytest.raises(ValueError, match=r"^dt must be in \[0\.001, 1\] s, got 1e-05$"):
+        simulate(Problem(), dt=1e-5)
+    assert simulate(Problem(), dt=0.001, paper=True).finished  # the floor itself is allowed
+
+
+def test_absurd_power_is_refused_not_returned():
+    power = PowerProfile.from_points([0.0, 300.0], [1e300, 1e300], "absurd")
+    with pytest.raises(ValueError, match=r"speed_com_mps .* 1e\+300 W is asked for"):
+        simulate(Problem(), power, paper=True)  # F_T = eta P / v: 1e297 m/s after one step
+    power = PowerProfile.from_points([0.0, 300.0], [1.7e308, 1.7e308], "overflowing")
+    for paper in (False, True):
+        with pytest.raises(ValueError, match="beyond anything the model can ride"):
+            simulate(Problem(), power, paper=paper)
