@@ -57,6 +57,7 @@ __all__ = [
     "pedal_torque_limit",
     "w_prime_balance_differential",
     "w_prime_balance_integral",
+    "w_prime_rate",
     "w_prime_recovery_tau",
 ]
 
@@ -295,16 +296,46 @@ def w_prime_balance_integral(
     return WPrimeBalance(time_s, w_prime - spent, model, tau, cp, w_prime, d_cp)
 
 
+def w_prime_rate(power, balance, cp, w_prime, smoothing=0.0):
+    """Rate of change of W' balance [W], the differential model (Skiba et al. 2015).
+
+    Above CP ``dW/dt = -(P - CP)``; below CP ``dW/dt = (CP - P)(W' - W)/W'``. Writing
+    ``d = CP - P`` and ``pos(d) = (d + sqrt(d^2 + eps^2))/2`` (``max(d, 0)`` for
+    ``eps = 0``, a smooth one otherwise) this is ``d - pos(d) W/W'``: exact for
+    ``smoothing = 0``, differentiable at CP with an error of at most ``eps/2`` W otherwise
+    (the optimiser's form, :func:`pacing.model.w_prime_rate`). It is affine in the balance,
+    which :func:`w_prime_balance_differential` integrates exactly.
+
+    Parameters
+    ----------
+    power : float, numpy.ndarray or casadi symbol
+        Crank power P [W].
+    balance : float, numpy.ndarray or casadi symbol
+        W' balance W [J].
+    cp, w_prime : float or casadi symbol
+        Critical power [W] and W' [J], > 0.
+    smoothing : float
+        eps [W], >= 0.
+    """
+    xp = backend(power, balance, cp, w_prime)
+    deficit = cp - power
+    below = 0.5 * (deficit + xp.sqrt(deficit**2 + smoothing**2))
+    return deficit - below * balance / w_prime
+
+
 def w_prime_balance_differential(time_s, power_w, cp_w: float, w_prime_j: float) -> WPrimeBalance:
     """W' balance by the differential model (Skiba et al. 2015).
 
     Above CP ``dW/dt = -(P - CP)``; at or below CP ``dW/dt = (CP - P)(W'0 - W)/W'0``, so the
-    deficit ``W'0 - W`` decays with time constant ``W'0/(CP - P)``. The balance is not
-    clipped: it goes below zero where more than W' is spent.
+    deficit ``W'0 - W`` decays with time constant ``W'0/(CP - P)``: :func:`w_prime_rate`
+    with no smoothing. The balance is not clipped: it goes below zero where more than W' is
+    spent.
 
-    Power is held constant over each sample interval ``[t_i, t_{i+1})``, on which both
-    branches are solved exactly (linear decrease above CP, exponential recovery below), so
-    the result does not depend on the step size for piecewise-constant power.
+    Power is held constant over each sample interval ``[t_i, t_{i+1})``, on which the rate
+    is affine in the balance, ``dW/dt = a + b W`` (``a`` the rate at ``W = 0``, ``b W'``
+    its change to ``W = W'``), and is solved exactly: ``W + a h`` where ``b = 0`` (at or
+    above CP), else ``W_eq + (W - W_eq) exp(b h)`` with ``W_eq = -a/b`` (W' itself). So the
+    result does not depend on the step size for piecewise-constant power.
 
     Parameters
     ----------
@@ -327,14 +358,19 @@ def w_prime_balance_differential(time_s, power_w, cp_w: float, w_prime_j: float)
         func, time_s, power_w, cp_w, w_prime_j
     )
     held = power_w[:-1]
-    drop = (held - cp) * step  # J spent over an interval above CP
-    recovery = np.exp(-(cp - held) * step / w_prime)  # deficit factor over one below CP
-    above = (held > cp).tolist()
+    a = w_prime_rate(held, 0.0, cp, w_prime)
+    b = (w_prime_rate(held, w_prime, cp, w_prime) - a) / w_prime
+    recovering = b < 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        level = np.where(recovering, -a / b, 0.0)  # W_eq where the deficit decays
+    factor = np.exp(b * step)
+    gain = a * step
     balance = np.empty(time_s.size)
     w = w_prime
     balance[0] = w
-    for i, (up, dw, f) in enumerate(zip(above, drop.tolist(), recovery.tolist(), strict=True)):
-        w = w - dw if up else w_prime - (w_prime - w) * f
+    rows = zip(recovering.tolist(), level.tolist(), factor.tolist(), gain.tolist(), strict=True)
+    for i, (decays, w_eq, f, g) in enumerate(rows):
+        w = w_eq + (w - w_eq) * f if decays else w + g
         balance[i + 1] = w
     return WPrimeBalance(time_s, balance, "Skiba et al. 2015 differential", None, cp, w_prime)
 

@@ -19,7 +19,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from pacing import atmosphere, physics, velodrome
+from pacing import atmosphere, energy, physics, velodrome
 from pacing.energy import pedal_power_limit, pedal_torque_limit
 
 PARAMETERS: tuple[tuple[str, str], ...] = (
@@ -104,27 +104,12 @@ def track_at(distance, p):
 
 
 def w_prime_rate(power, balance, cp, w_prime, smoothing=W_PRIME_SMOOTHING_W):
-    """Rate of change of W' balance, Skiba et al. (2015) differential model, smoothed at CP.
+    """Rate of change of W' balance, smoothed at CP: :func:`pacing.energy.w_prime_rate`.
 
-    Above CP ``dW/dt = -(P - CP)``; below CP ``dW/dt = (CP - P)(W' - W)/W'``. Writing
-    ``d = CP - P`` and ``pos(d) = (d + sqrt(d^2 + eps^2))/2`` (a smooth ``max(d, 0)``) this is
-    ``d - pos(d) W/W'``, exact away from CP and differentiable at it; the error is at most
-    ``eps/2`` W.
-
-    Parameters
-    ----------
-    power : casadi.SX or float
-        Crank power [W].
-    balance : casadi.SX or float
-        W' balance [J].
-    cp, w_prime : casadi.SX or float
-        Critical power [W] and W' [J].
-    smoothing : float
-        eps [W].
+    The differential model of Skiba et al. (2015) with ``pos(d)`` smoothed by
+    ``eps = smoothing`` [W] (error at most ``eps/2`` W), so that it is differentiable at CP.
     """
-    deficit = cp - power
-    below = 0.5 * (deficit + ca.sqrt(deficit**2 + smoothing**2))
-    return deficit - below * balance / w_prime
+    return energy.w_prime_rate(power, balance, cp, w_prime, smoothing)
 
 
 def pedal_limits(v_com, kappa, alpha, p):
