@@ -35,43 +35,51 @@ Each gradient is also given per practical step (0.01 m^2 of CdA, 1 kg, 1 degC, 1
 
 When the problem has no measured air pressure the pressure comes from the altitude by
 eq. 14, and the report gives the venue altitude instead of the pressure, by the chain rule
-``dP/dh = -P ln(10) / 15500``. When the rider has no CdA (eq. 15's frontal area from height
-and mass), the rider-mass row includes the frontal area's growth with mass.
+through :func:`pacing.atmosphere.pressure_from_altitude`. When the rider has no CdA (eq. 15's
+frontal area from height and mass), the rider-mass row includes the frontal area's growth
+with mass, through :func:`pacing.physics.frontal_area`. Both derivatives are CasADi's, of
+those functions themselves.
 """
 
 from __future__ import annotations
 
-import enum
-import math
-import shutil
 import time
 import warnings
-from dataclasses import dataclass, replace
 from functools import cache
 
 import casadi as ca
 import numpy as np
 
-from pacing import physics
-from pacing.io.power import PowerProfile
-from pacing.model import PARAMETER_NAMES, parameter_vector
-from pacing.optimize import Collocation, PacingOptimizer
-from pacing.problem import Problem
-from pacing.simulate import (
+from pacing.integrate import (
     CHUNK_S,
-    JIT_OPTIONS,
     RECORD_NAMES,
+    compiled_or_vm,
     hermite,
-    power_source,
+    hermite_crossing,
     record_function,
-    rollout_function,
-    simulate,
+    roll_out,
     step_function,
     time_limit_s,
 )
+from pacing.model import PARAMETER_NAMES, parameter_vector
+from pacing.optimize import Collocation, PacingOptimizer
+from pacing.problem import Problem
+from pacing.profile import PowerProfile, power_source
+from pacing.ride import reached_text
+from pacing.sensitivity_report import (
+    NO_EFFECT_ON_REPLAY,
+    QUANTITIES,
+    Method,
+    Quantity,
+    Sensitivity,
+    SensitivityReport,
+    rows_from_gradient,
+)
+from pacing.simulate import simulate
 
 __all__ = [
     "GRADIENT_DT_S",
+    "NO_EFFECT_ON_REPLAY",
     "QUANTITIES",
     "Method",
     "Quantity",
@@ -87,269 +95,6 @@ GRADIENT_DT_S = 0.01
 (0.05 s, which is accurate to microseconds for the finish time itself): the discrete finish
 time has small kinks where a step crosses a region boundary, and at 0.05 s they put the
 geometry gradients 2 % off central finite differences, at 0.01 s 0.3 %."""
-
-
-class Method(enum.StrEnum):
-    """How the sensitivities were found (the report's ``method``)."""
-
-    SIMULATION = "simulation"
-    """The same power profile replayed: AD through the forward simulation."""
-    OPTIMUM = "optimum"
-    """The rider re-paces for every change: envelope theorem on the optimiser's NLP."""
-
-
-@dataclass(frozen=True)
-class Quantity:
-    """A number a user can change, and the practical step it is quoted per."""
-
-    parameter: str
-    """Name: a model parameter (:data:`pacing.model.PARAMETER_NAMES`) or ``altitude_m``."""
-    label: str
-    """What a reader calls it."""
-    unit: str
-    """Unit of the value [SI, or degC, deg, % as the model takes them]."""
-    step: float
-    """Practical step, in ``unit``."""
-    step_text: str
-    """The step as a reader says it, e.g. ``"10 hPa"`` for 1000 Pa."""
-
-
-QUANTITIES: tuple[Quantity, ...] = (
-    Quantity("cda_m2", "drag area CdA", "m^2", 0.01, "0.01 m^2"),
-    Quantity("rider_mass_kg", "rider mass", "kg", 1.0, "1 kg"),
-    Quantity("bike_mass_kg", "bike mass", "kg", 1.0, "1 kg"),
-    Quantity("rolling_resistance", "rolling resistance mu_R", "-", 0.0005, "0.0005"),
-    Quantity("scrub_per_deg", "scrub constant mu_S", "1/deg", 0.001, "0.001 /deg"),
-    Quantity("eta_stiffness", "frame-stiffness efficiency", "-", 0.01, "0.01 (1 point)"),
-    Quantity("eta_bearings", "bearing efficiency", "-", 0.01, "0.01 (1 point)"),
-    Quantity("eta_drivetrain", "drivetrain efficiency", "-", 0.01, "0.01 (1 point)"),
-    Quantity("com_height_m", "centre-of-mass height", "m", 0.05, "0.05 m"),
-    Quantity("temperature_c", "air temperature", "degC", 1.0, "1 degC"),
-    Quantity("pressure_pa", "air pressure (measured)", "Pa", 1000.0, "10 hPa"),
-    Quantity("altitude_m", "venue altitude (air pressure by eq. 14)", "m", 100.0, "100 m"),
-    Quantity("relative_humidity_pct", "relative humidity", "%", 10.0, "10 %"),
-    Quantity("cp_w", "critical power CP", "W", 10.0, "10 W"),
-    Quantity("w_prime_j", "W'", "J", 1000.0, "1 kJ"),
-    Quantity("peak_power_w", "peak pedalling power", "W", 50.0, "50 W"),
-    Quantity("optimal_cadence_rpm", "optimal cadence", "rpm", 5.0, "5 rpm"),
-    Quantity("development_m", "gear (development)", "m", 0.1, "0.1 m"),
-    Quantity("bend_radius_m", "bend radius", "m", 1.0, "1 m"),
-    Quantity("transition_length_m", "transition length", "m", 1.0, "1 m"),
-    Quantity("straight_banking_deg", "straight banking", "deg", 1.0, "1 deg"),
-    Quantity("bend_banking_deg", "bend banking", "deg", 1.0, "1 deg"),
-)
-"""Every number reported, with its practical step. The lap length is left out: at a fixed
-event distance another lap length is another race (and another optimiser mesh). Only one of
-``pressure_pa`` and ``altitude_m`` is reported for a problem, the one in force."""
-
-_QUANTITY = {q.parameter: q for q in QUANTITIES}
-
-NO_EFFECT_ON_REPLAY = ("cp_w", "w_prime_j")
-"""Parameters that cannot change a replayed profile's finish: W' balance does not feed back
-into the forward simulation."""
-
-
-# --------------------------------------------------------------------------------------------
-# Result objects
-
-
-def _seconds(value: float) -> str:
-    return f"{value:.3g} s"
-
-
-@dataclass(frozen=True)
-class Sensitivity:
-    """The finish time's derivative with respect to one parameter, and what a step is worth."""
-
-    parameter: str
-    """Name (see :data:`QUANTITIES`)."""
-    label: str
-    """What a reader calls it (says which of pressure and altitude is in force)."""
-    unit: str
-    """Unit of ``value``."""
-    value: float
-    """The parameter's value in the problem [unit]."""
-    dT_dp: float
-    """Derivative of the finish time [s per unit]."""
-    step: float
-    """Practical step [unit], e.g. 0.01 m^2 of CdA or 1000 Pa."""
-    step_unit: str
-    """Unit of ``step``: the parameter's own, so that ``seconds_per_step = dT_dp * step``."""
-    seconds_per_step: float
-    """Change of finish time for one step *up* [s]; negative means faster."""
-
-    @property
-    def step_text(self) -> str:
-        """The step as a reader says it: ``"10 hPa"`` for 1000 Pa."""
-        known = _QUANTITY.get(self.parameter)
-        if known is not None and known.step == self.step:
-            return known.step_text
-        return (
-            f"{self.step:g}" if self.step_unit in ("", "-") else f"{self.step:g} {self.step_unit}"
-        )
-
-    def sentence(self, method: str = Method.OPTIMUM) -> str:
-        """One sentence for a user: which way to move the parameter and what it saves."""
-        if self.seconds_per_step == 0:
-            label = self.label[:1].upper() + self.label[1:]
-            if method == Method.SIMULATION and self.parameter in NO_EFFECT_ON_REPLAY:
-                return (
-                    f"{label} does not change a replayed power profile's time "
-                    "(only its W' balance)."
-                )
-            return f"{label} has no effect on the finish time."
-        way = "Lowering" if self.seconds_per_step > 0 else "Raising"
-        return (
-            f"{way} {self.label} by {self.step_text} saves {_seconds(abs(self.seconds_per_step))}."
-        )
-
-
-_METHOD_TEXT = {
-    Method.SIMULATION: (
-        "the same power profile replayed for every change;",
-        "reverse-mode AD through the RK4 simulation and its Hermite finish crossing",
-    ),
-    Method.OPTIMUM: (
-        "the rider re-paces for every change;",
-        "envelope theorem: dT*/dp = -lam_p, the multipliers of the optimiser's NLP",
-    ),
-}
-
-
-@dataclass(frozen=True)
-class SensitivityReport:
-    """Sensitivities of one finish time to every parameter a user can change."""
-
-    rows: tuple[Sensitivity, ...]
-    """One row per parameter, in :data:`QUANTITIES` order (or ranked, see :meth:`sorted`)."""
-    finish_time_s: float
-    """The finish time differentiated [s]."""
-    method: str
-    """``"simulation"`` or ``"optimum"`` (a :class:`Method`)."""
-    wall_s: float
-    """Wall time of the gradient on top of the simulation or solve [s]. For the optimum the
-    multipliers come with the solve (CasADi evaluates the Lagrangian's gradient once after
-    IPOPT converges, inside ``baseline_wall_s``), so this is only reading them out."""
-    baseline_wall_s: float
-    """Wall time of the one simulation or solve the gradient is taken at [s]."""
-
-    def sorted(self) -> SensitivityReport:
-        """The report with rows ranked by ``|seconds_per_step|``, largest first."""
-        rows = sorted(self.rows, key=lambda r: abs(r.seconds_per_step), reverse=True)
-        return replace(self, rows=tuple(rows))
-
-    def row(self, parameter: str) -> Sensitivity:
-        """The row of ``parameter``; KeyError if the report has none."""
-        for r in self.rows:
-            if r.parameter == parameter:
-                return r
-        raise KeyError(f"no sensitivity for {parameter!r} in this report")
-
-    def to_dict(self) -> dict:
-        """JSON-ready data: finish time, method, timings and one entry per row, in row order."""
-        return {
-            "finish_time_s": self.finish_time_s,
-            "method": str(self.method),
-            "wall_s": self.wall_s,
-            "baseline_wall_s": self.baseline_wall_s,
-            "sensitivities": [
-                {
-                    "parameter": r.parameter,
-                    "label": r.label,
-                    "unit": r.unit,
-                    "value": r.value,
-                    "dT_dp": r.dT_dp,
-                    "step": r.step,
-                    "step_unit": r.step_unit,
-                    "seconds_per_step": r.seconds_per_step,
-                }
-                for r in self.rows
-            ],
-        }
-
-    def table(self) -> str:
-        """A printable table ranked by effect, with a sentence of interpretation per row."""
-        method = Method(self.method)
-        baseline = "simulation" if method == Method.SIMULATION else "solve"
-        lines = [
-            f"Finish-time sensitivities ({method}): finish {self.finish_time_s:.3f} s",
-            *(f"  {text}" for text in _METHOD_TEXT[method]),
-            f"  gradient {1000 * self.wall_s:.1f} ms after a {1000 * self.baseline_wall_s:.0f} ms "
-            f"{baseline}. Effect: seconds for one step up (+ slower, - faster).",
-            "",
-            f"  {'#':>2}  {'parameter':<40}{'value':>16}{'dT/dp':>22}{'step':>17}{'effect':>11}",
-        ]
-        for rank, r in enumerate(self.sorted().rows, start=1):
-            lines.append(
-                f"  {rank:>2}  {r.label:<40}{_with_unit(f'{r.value:.6g}', r.unit):>16}"
-                f"{_with_unit(f'{r.dT_dp:+.4g}', _per(r.unit)):>22}"
-                f"{'+' + r.step_text:>17}{_effect(r.seconds_per_step):>11}"
-            )
-            lines.append(f"      {r.sentence(method)}")
-        return "\n".join(lines)
-
-
-def _effect(seconds: float) -> str:
-    return "0 s" if seconds == 0 else f"{seconds:+.3g} s"
-
-
-def _with_unit(number: str, unit: str) -> str:
-    return number if unit in ("", "-") else f"{number} {unit}"
-
-
-def _per(unit: str) -> str:
-    """The unit of dT/dp: ``s/kg``, ``s`` for a dimensionless parameter, ``s deg`` per 1/deg."""
-    if unit in ("", "-"):
-        return "s"
-    if unit.startswith("1/"):
-        return f"s {unit[2:]}"
-    return f"s/{unit}"
-
-
-# --------------------------------------------------------------------------------------------
-# From the model's gradient to the rows
-
-
-def _rows(problem: Problem, gradient: np.ndarray) -> tuple[Sensitivity, ...]:
-    """Rows from ``dT/dp`` over :data:`pacing.model.PARAMETER_NAMES`, with the chain rules."""
-    grad = dict(zip(PARAMETER_NAMES, np.asarray(gradient, dtype=float), strict=True))
-    values = problem.parameters()
-    rider, env = problem.rider, problem.environment
-    labels = {}
-    if rider.cda_m2 is None:
-        # eq. 15: CdA = C_D (0.0293 H^0.725 m^0.425 + 0.0604) grows with the rider's mass.
-        area_slope = 0.425 * (physics.frontal_area(rider.height_m, rider.mass_kg) - 0.0604)
-        grad["rider_mass_kg"] += (
-            grad["cda_m2"] * rider.drag_coefficient * area_slope / rider.mass_kg
-        )
-        labels["rider_mass_kg"] = "rider mass (and eq. 15's frontal area)"
-        labels["cda_m2"] = "drag area CdA (C_D x eq. 15's area)"
-    if env.pressure_pa is None:
-        # eq. 14: P = 10^(5 - h/15500), dP/dh = -P ln(10) / 15500.
-        pressure = values["pressure_pa"]
-        grad["altitude_m"] = grad["pressure_pa"] * (-pressure * math.log(10) / 15500)
-        values = {**values, "altitude_m": env.altitude_m}
-        skip = "pressure_pa"
-    else:
-        skip = "altitude_m"
-    rows = []
-    for q in QUANTITIES:
-        if q.parameter == skip:
-            continue
-        slope = float(grad[q.parameter])
-        rows.append(
-            Sensitivity(
-                parameter=q.parameter,
-                label=labels.get(q.parameter, q.label),
-                unit=q.unit,
-                value=float(values[q.parameter]),
-                dT_dp=slope,
-                step=q.step,
-                step_unit=q.unit,
-                seconds_per_step=slope * q.step,
-            )
-        )
-    return tuple(rows)
 
 
 # --------------------------------------------------------------------------------------------
@@ -381,7 +126,6 @@ def _crossing_function(dt: float) -> ca.Function:
 
 
 _SWEEPS: dict[tuple[float, int], list] = {}
-_JIT_FAILED: list[str] = []
 
 
 def _adjoint_functions(dt: float, steps: int) -> tuple[ca.Function, ca.Function]:
@@ -433,28 +177,13 @@ def _adjoint_functions(dt: float, steps: int) -> tuple[ca.Function, ca.Function]
 
 
 def _compiled(sweep: ca.Function, dt: float, steps: int) -> ca.Function:
-    """``sweep`` JIT-compiled (gcc, simulate's options), or ``sweep`` itself if that fails."""
-    if _JIT_FAILED or shutil.which("gcc") is None:
-        return sweep
+    """``sweep`` compiled (:func:`pacing.integrate.compiled_or_vm`), or itself if it cannot be."""
     tag = f"{dt:.9g}".replace(".", "p").replace("-", "m")
-    n = len(PARAMETER_NAMES)
     args = [ca.MX.sym(sweep.name_in(i), sweep.sparsity_in(i)) for i in range(sweep.n_in())]
-    try:
-        compiled = ca.Function(
-            f"adjoint_sweep_{tag}_{steps}",
-            args,
-            sweep(*args),
-            sweep.name_in(),
-            sweep.name_out(),
-            JIT_OPTIONS,
-        )
-        # Evaluate once so that a compiler failure shows here, not in the caller.
-        pv = parameter_vector(Problem().parameters())
-        compiled(np.zeros(2), np.zeros(n), np.zeros((2, steps)), np.zeros((3, steps)), 0, pv)
-    except Exception as exc:  # any compiler or loader failure: the VM gives the same numbers
-        _JIT_FAILED.append(f"{type(exc).__name__}: {exc}")
-        return sweep
-    return compiled
+    named = ca.Function(
+        f"adjoint_sweep_{tag}_{steps}", args, sweep(*args), sweep.name_in(), sweep.name_out()
+    )
+    return compiled_or_vm(named)[0]
 
 
 def _states_of(result, dt: float) -> np.ndarray | None:
@@ -473,22 +202,12 @@ def _states_of(result, dt: float) -> np.ndarray | None:
 
 def _rollout_states(problem: Problem, power_at, dt: float, pv: np.ndarray) -> np.ndarray:
     """States ``[s, v]`` at every step until the distance is passed, as simulate rolls out."""
-    steps = max(1, round(CHUNK_S / dt))
-    rollout, _ = rollout_function(dt, steps)
     distance = problem.event.distance_m
-    limit = time_limit_s(distance)
-    x = np.array([0.0, problem.event.start_speed_mps])
-    states, k0 = [x[:, None]], 0
-    while x[0] < distance:
-        if k0 * dt > limit:
-            raise ValueError(f"the ride does not reach {distance:g} m; no finish to differentiate")
-        tk = (k0 + np.arange(steps)) * dt
-        power = np.vstack([power_at(tk), power_at(tk + dt / 2), power_at(tk + dt)])
-        xs = rollout(x, power, pv)[0].full()
-        states.append(xs)
-        k0 += steps
-        x = xs[:, -1]
-    return np.hstack(states)
+    x0 = [0.0, problem.event.start_speed_mps]
+    grid, _ = roll_out(x0, power_at, pv, dt, distance_m=distance, stop_s=time_limit_s(distance))
+    if grid.s[-1] < distance:
+        raise ValueError(f"the ride does not reach {distance:g} m; no finish to differentiate")
+    return np.vstack([grid.s, grid.v])
 
 
 def _simulation_gradient(
@@ -518,18 +237,13 @@ def _simulation_gradient(
     if not xk[0] < distance <= xk1[0]:
         raise ValueError(f"the states given do not cross {distance:g} m in step {k}")
 
-    # The crossing: Newton's method on the Hermite interpolant, kept inside [0, 1].
-    crossing = _crossing_function(dt)
+    # The crossing where simulate places it, then its derivatives there.
     pk, pk1 = float(power_at(k * dt)), float(power_at((k + 1) * dt))
-    tau, lo, hi = (distance - xk[0]) / (xk1[0] - xk[0]), 0.0, 1.0
-    for _ in range(60):
-        h, slope, *_ = crossing(tau, xk, xk1, pk, pk1, pv)
-        f, slope = float(h) - distance, float(slope)
-        if abs(f) <= 1e-13 * distance:
-            break
-        lo, hi = (tau, hi) if f < 0 else (lo, tau)
-        newton = tau - f / slope if slope != 0 else math.nan
-        tau = newton if lo < newton < hi else 0.5 * (lo + hi)
+    wheel = RECORD_NAMES.index("v_wheel_mps")
+    record = record_function()
+    mk, mk1 = (float(record(x, pw, pv)[wheel]) for x, pw in ((xk, pk), (xk1, pk1)))
+    tau = float(hermite_crossing(distance, dt, xk[0], xk1[0], mk, mk1))
+    crossing = _crossing_function(dt)
     _, slope, dh_xk, dh_xk1, dh_p = (
         np.asarray(v).ravel() for v in crossing(tau, xk, xk1, pk, pk1, pv)
     )
@@ -617,9 +331,6 @@ def simulation_sensitivities(
     ValueError
         If ``power`` is not a PowerProfile, ``dt`` is out of range, or the ride does not
         reach the finish (simulate's warning says where it ended).
-    RuntimeError
-        If the gradient's crossing does not reproduce simulate's finish time (the two would
-        then differentiate different procedures).
 
     Warns
     -----
@@ -632,20 +343,15 @@ def simulation_sensitivities(
     result = simulate(problem, power, dt=dt, continue_with_generic=continue_with_generic)
     if not result.finished:
         raise ValueError(
-            f"the ride ends after {result.distance_reached_m:,.1f} m of "
-            f"{result.distance_m:,.0f} m: no finish time to differentiate"
+            f"the ride ends after {reached_text(result.distance_reached_m, result.distance_m)}: "
+            f"no finish time to differentiate"
         )
     _warn_if_on_limit(result)
     started = time.perf_counter()
-    finish, gradient = _simulation_gradient(
+    _, gradient = _simulation_gradient(
         problem, power_at, result.dt_s, _states_of(result, result.dt_s)
     )
-    if abs(finish - result.finish_time_s) > 1e-9 * max(1.0, finish):
-        raise RuntimeError(
-            f"the sensitivities' rollout finishes at {finish:.12f} s but simulate at "
-            f"{result.finish_time_s:.12f} s; pacing.simulate's procedure has changed"
-        )
-    rows = _rows(problem, gradient)
+    rows = rows_from_gradient(problem, gradient)
     return SensitivityReport(
         rows=rows,
         finish_time_s=float(result.finish_time_s),
@@ -704,7 +410,7 @@ def optimum_sensitivities(
     started = time.perf_counter()
     # lam_p is the multiplier of p = p0: lam_p = -dL/dp, so dT*/dp = +dL/dp = -lam_p.
     gradient = -np.asarray(result.raw["lam_p"], dtype=float).ravel()
-    rows = _rows(problem, gradient)
+    rows = rows_from_gradient(problem, gradient)
     return SensitivityReport(
         rows=rows,
         finish_time_s=result.finish_time_s,

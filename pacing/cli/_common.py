@@ -79,9 +79,11 @@ def unfinished_ride(result, hint: str) -> CommandError:
     hint : str
         What to do about it, shown in parentheses.
     """
+    from pacing.ride import reached_text
+
     return CommandError(
-        f"the ride ends after {result.distance_reached_m:,.1f} m of "
-        f"{result.distance_m:,.0f} m ({hint})",
+        f"the ride ends after {reached_text(result.distance_reached_m, result.distance_m)} "
+        f"({hint})",
         EXIT_FAILED,
     )
 

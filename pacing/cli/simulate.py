@@ -105,9 +105,13 @@ def run(args) -> int:
         print(f"  slip: none (|eq. 17 ratio| <= {friction:g})")
     for note in result.notes:
         print(f"  note: {note}")
-    for path, write in ((args.json, result.write_json), (args.csv, result.write_csv)):
-        if path:
-            print(f"  wrote {write(path)}")
+    if args.json or args.csv:
+        from pacing.io.results import write_ride_csv, write_ride_json
+
+        if args.json:
+            print(f"  wrote {write_ride_json(args.json, result)}")
+        if args.csv:
+            print(f"  wrote {write_ride_csv(args.csv, result, every_s=0.1)}")
     if args.plot:
         from pacing import plots
 
