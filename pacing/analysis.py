@@ -172,7 +172,7 @@ def replay_optimum(optimum: OptimalPacing, **simulate_options: Any) -> Simulatio
     The last power is held for :data:`REPLAY_HOLD_S` after the optimum's finish, so a replay
     that is a little slower still finishes. ``simulate_options`` go to ``simulate``.
     """
-    from pacing.io.power import PowerProfile  # the profiles' home until they join the core
+    from pacing.profile import PowerProfile
     from pacing.simulate import simulate
 
     t, p = optimum.power_against_time()
