@@ -22,7 +22,7 @@ from pacing import sensitivity as sens
 from pacing import simulate as sim
 from pacing.io.power import PowerProfile
 from pacing.model import parameter_vector
-from pacing.optimize import Collocation, PacingOptimizer
+from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Problem
 from pacing.sensitivity import GRADIENT_DT_S
 

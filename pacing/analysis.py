@@ -22,10 +22,10 @@ import numpy as np
 from pacing.ride import Ride
 
 if TYPE_CHECKING:
-    from pacing.optimize import Collocation, OptimalPacing
+    from pacing.optimization import Collocation, OptimalPacing
     from pacing.problem import Problem
     from pacing.sensitivity import SensitivityReport
-    from pacing.simulate import SimulationResult
+    from pacing.simulation import SimulationResult
 
 __all__ = [
     "REPLAY_HOLD_S",
@@ -167,13 +167,13 @@ def split_comparison_rows(
 
 
 def replay_optimum(optimum: OptimalPacing, **simulate_options: Any) -> SimulationResult:
-    """Ride an optimum's power against time through :func:`pacing.simulate.simulate`.
+    """Ride an optimum's power against time through :func:`pacing.simulation.simulate`.
 
     The last power is held for :data:`REPLAY_HOLD_S` after the optimum's finish, so a replay
     that is a little slower still finishes. ``simulate_options`` go to ``simulate``.
     """
     from pacing.profile import PowerProfile
-    from pacing.simulate import simulate
+    from pacing.simulation import simulate
 
     t, p = optimum.power_against_time()
     t = np.append(np.asarray(t, dtype=float), t[-1] + REPLAY_HOLD_S)
@@ -259,7 +259,7 @@ def analyse(
 ) -> Analysis:
     """Compute what a report needs.
 
-    Without ``power``, the optimum (:class:`pacing.optimize.PacingOptimizer`) and its replay
+    Without ``power``, the optimum (:class:`pacing.optimization.PacingOptimizer`) and its replay
     through the simulator as a check; with ``power`` (a power profile), the replay of that
     profile.
 
@@ -274,14 +274,14 @@ def analyse(
     sensitivity : bool
         Add the ranking of parameters (:mod:`pacing.sensitivity`): of the optimum
         (re-pacing for every change) or of the replayed profile (the same watts).
-    method : pacing.optimize.Collocation, optional
+    method : pacing.optimization.Collocation, optional
         Discretisation for the optimum.
     continue_with_generic : bool
         With ``power``: ride on with the generic profile if the profile ends early.
     """
     ranking, notes, replay = None, [], None
     if power is None:
-        from pacing.optimize import PacingOptimizer
+        from pacing.optimization import PacingOptimizer
 
         optimizer = PacingOptimizer(problem, method)
         result = optimizer.solve()
@@ -291,7 +291,7 @@ def analyse(
 
             ranking = optimum_sensitivities(problem, optimizer)
     else:
-        from pacing.simulate import simulate
+        from pacing.simulation import simulate
 
         result = simulate(problem, power, continue_with_generic=continue_with_generic)
         if sensitivity:

@@ -38,7 +38,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Collocation:
-    """How the problem is discretised (IPOPT's settings: :class:`pacing.optimize.IpoptSettings`).
+    """How the problem is discretised (IPOPT's own settings: :class:`IpoptSettings`).
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """Time integration of the model: the RK4 step, its roll-out, compiled code and crossings.
 
-One piece each, shared by the simulator (:mod:`pacing.simulate`) and the gradient through
+One piece each, shared by the simulator (:mod:`pacing.simulation`) and the gradient through
 it (:mod:`pacing.sensitivity`), so that both integrate and place crossings the same way:
 
 - :func:`step_function`: one classic fourth-order Runge-Kutta step of

@@ -5,7 +5,7 @@ distance, with states and a control and their bounds, the dynamics (from the one
 :func:`pacing.model.build_model`), path constraints, the conditions at and between the phases'
 ends, the objective and an initial guess. It knows nothing of collocation:
 :class:`pacing.collocation.Transcription` turns any such statement into an NLP, and
-:mod:`pacing.optimize` solves it.
+:mod:`pacing.optimization` solves it.
 
 :func:`pursuit` states a pursuit (or any race over a fixed distance). With a standing start it
 has two phases:

@@ -1,6 +1,6 @@
 """From a roll-out to a ride: the end sample, splits, series, clipping and W' balance.
 
-The post-processing of :func:`pacing.simulate.simulate`, for either procedure's
+The post-processing of :func:`pacing.simulation.simulate`, for either procedure's
 :class:`pacing.integrate.Grid` (RK4 or the paper's).
 """
 

@@ -362,9 +362,9 @@ def power_source(
     power: PowerProfile | GenericProfile | None,
     continue_with_generic: bool = False,
 ) -> PowerSource:
-    """What :func:`pacing.simulate.simulate` rides: a profile, the generic one, or both joined.
+    """What :func:`pacing.simulation.simulate` rides: a profile, the generic one, or both joined.
 
-    Parameters are as for :func:`pacing.simulate.simulate`. A file name is a TypeError
+    Parameters are as for :func:`pacing.simulation.simulate`. A file name is a TypeError
     saying to read it with :func:`pacing.io.power.read_power_file` first; anything else
     that is neither a :class:`PowerProfile`, a :class:`GenericProfile` nor None is a
     TypeError (also a ValueError) naming the type.

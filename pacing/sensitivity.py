@@ -6,7 +6,7 @@ simulation (:func:`simulation_sensitivities`)
     The same power profile is ridden again with one number changed: what is the change worth
     if the rider rides the same watts at the same times? The gradient is taken by
     algorithmic differentiation (CasADi, reverse mode) through the RK4 rollout of
-    :mod:`pacing.simulate` and through its finish crossing. The crossing is the root of the
+    :mod:`pacing.simulation` and through its finish crossing. The crossing is the root of the
     cubic Hermite interpolant ``H(tau)`` of distance in the last step, so by the implicit
     function theorem ``dT/dp = -(dH/dp) / (dH/dt)`` there, with ``dH/dp`` collecting the
     step's end distances and end wheel speeds (the Hermite slopes), each a function of ``p``
@@ -26,7 +26,7 @@ optimum (:func:`optimum_sensitivities`)
     re-optimisation in the tests). The geometry enters the NLP through the knot positions,
     which are expressions of ``p``, so the bend radius, transition length and bankings are
     covered too. The objective is the finish time plus the small smoothing penalty of
-    :attr:`pacing.optimize.Collocation.smoothing` (a few ms); its dependence on ``p`` is
+    :attr:`pacing.optimization.Collocation.smoothing` (a few ms); its dependence on ``p`` is
     part of the envelope derivative. It matters only for the geometry, whose effects are a
     few ms per step anyway (``benchmarks/README.md``).
 
@@ -62,7 +62,7 @@ from pacing.integrate import (
     time_limit_s,
 )
 from pacing.model import PARAMETER_NAMES, parameter_vector
-from pacing.optimize import Collocation, PacingOptimizer
+from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Problem
 from pacing.profile import PowerProfile, power_source
 from pacing.ride import reached_text
@@ -75,7 +75,7 @@ from pacing.sensitivity_report import (
     SensitivityReport,
     rows_from_gradient,
 )
-from pacing.simulate import simulate
+from pacing.simulation import simulate
 
 __all__ = [
     "GRADIENT_DT_S",
@@ -106,7 +106,7 @@ def _crossing_function(dt: float) -> ca.Function:
     """``(tau, x_k, x_k1, P_k, P_k1, p) -> (H, dH/dtau, dH/dx_k, dH/dx_k1, dH/dp)``.
 
     ``H`` is the Hermite interpolant of distance over the step ``[t_k, t_k + dt]`` through
-    ``s_k`` and ``s_k1`` with the wheel speeds there as slopes, as :mod:`pacing.simulate`
+    ``s_k`` and ``s_k1`` with the wheel speeds there as slopes, as :mod:`pacing.simulation`
     places the finish.
     """
     record = record_function()
@@ -131,7 +131,7 @@ _SWEEPS: dict[tuple[float, int], list] = {}
 def _adjoint_functions(dt: float, steps: int) -> tuple[ca.Function, ca.Function]:
     """One adjoint step, and a backward sweep over ``steps`` steps.
 
-    The step ``x_next = F(x, power, p)`` of :func:`pacing.simulate.step_function` has the
+    The step ``x_next = F(x, power, p)`` of :func:`pacing.simulation.step_function` has the
     adjoint ``lam -> (dF/dx)^T lam`` and accumulates ``grad += (dF/dp)^T lam``. The sweep
     takes its steps' states and powers in backward order; ``live = 0`` pads a short chunk
     (the adjoint passes through unchanged).
@@ -189,7 +189,7 @@ def _compiled(sweep: ca.Function, dt: float, steps: int) -> ca.Function:
 def _states_of(result, dt: float) -> np.ndarray | None:
     """States ``[s, v]`` at the steps ``t_0 .. t_k`` of a finished simulation, or None.
 
-    :attr:`pacing.simulate.SimulationResult.series` holds every step and then the finish
+    :attr:`pacing.simulation.SimulationResult.series` holds every step and then the finish
     sample, which lies in step ``k``; None if the series is not laid out like that.
     """
     series = result.series
@@ -318,7 +318,7 @@ def simulation_sensitivities(
         RK4 step [s] of the differentiated simulation (:data:`GRADIENT_DT_S`).
     continue_with_generic : bool
         Ride on with the problem's generic profile after a file ends, as in
-        :func:`pacing.simulate.simulate`.
+        :func:`pacing.simulation.simulate`.
 
     Returns
     -------
@@ -335,7 +335,7 @@ def simulation_sensitivities(
     Warns
     -----
     RuntimeWarning
-        Those of :func:`pacing.simulate.simulate`, and if the requested power follows the
+        Those of :func:`pacing.simulation.simulate`, and if the requested power follows the
         pedalling limit for more than :data:`ON_LIMIT_WARN_S` (as a replayed optimum does in
         its start): the finish time has a kink there and some derivatives are one-sided.
     """
@@ -376,10 +376,10 @@ def optimum_sensitivities(
     ----------
     problem : Problem
         The race.
-    optimizer : pacing.optimize.PacingOptimizer, optional
+    optimizer : pacing.optimization.PacingOptimizer, optional
         A built optimiser to reuse (warm-started from its last solution); its event and lap
         length must match ``problem``'s. By default one is built.
-    method : pacing.optimize.Collocation, optional
+    method : pacing.optimization.Collocation, optional
         Discretisation for a new optimiser; with ``optimizer`` it must be None or the
         optimiser's own.
 

@@ -311,12 +311,12 @@ def test_plot_without_an_image_suffix_is_refused(capsys, tmp_path, name):
 
 
 def test_output_onto_an_input_is_refused_before_any_work(capsys, tmp_path, monkeypatch):
-    import pacing.simulate
+    import pacing.simulation
 
     def no_work(*args, **kwargs):
         raise AssertionError("ran the simulation before checking the output paths")
 
-    monkeypatch.setattr(pacing.simulate, "simulate", no_work)
+    monkeypatch.setattr(pacing.simulation, "simulate", no_work)
     power = tmp_path / "ride.csv"
     power.write_text("time_s,power_w\n0,900\n20,600\n300,600\n")
     problem = tmp_path / "mine.toml"
@@ -385,12 +385,12 @@ def test_track_refuses_what_it_cannot_apply(capsys, argv, message):
 
 @pytest.mark.parametrize("dt", ["1e-5", "0.0009", "2", "nan", "inf", "-0.05"])
 def test_simulate_dt_outside_its_range_is_refused(capsys, monkeypatch, dt):
-    import pacing.simulate
+    import pacing.simulation
 
     def no_work(*args, **kwargs):
         raise AssertionError("simulated with a step below the floor")
 
-    monkeypatch.setattr(pacing.simulate, "simulate", no_work)
+    monkeypatch.setattr(pacing.simulation, "simulate", no_work)
     status, _, err = run(capsys, "simulate", "--dt", dt)
     assert status == 2 and one_error_line(err), err
     assert f"--dt: {dt} s is outside [0.001, 1] s" in err
@@ -421,7 +421,7 @@ def test_python_dash_m_pacing(tmp_path):
 
 def test_compare_prints_problem_file_keys_and_plain_numbers(capsys):
     from pacing.cli.compare import _print_changes
-    from pacing.compare import problem_changes
+    from pacing.comparison import problem_changes
     from pacing.io.problems import load_problem
 
     changes = problem_changes(load_problem("default"), load_problem("altitude"))

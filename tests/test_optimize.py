@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pacing import physics
-from pacing.optimize import Collocation, IpoptSettings, PacingOptimizer, optimize
+from pacing.optimization import Collocation, IpoptSettings, PacingOptimizer, optimize
 from pacing.problem import Event, Problem, Rider
 from pacing.velodrome import Velodrome
 
@@ -203,7 +203,7 @@ def test_replayed_optimum_finishes_at_the_optimisers_time(default_result):
     # Consistency: the optimal power against time, ridden by the independent time-domain
     # simulator (RK4, 0.005 s), finishes where the optimiser said and keeps W' >= -1 J.
     from pacing.io.power import PowerProfile
-    from pacing.simulate import simulate
+    from pacing.simulation import simulate
 
     t, p = default_result.power_against_time()
     # Hold the last power a little past the optimiser's finish in case the replay is slower.
@@ -222,7 +222,7 @@ def test_even_pacing_after_the_start_is_slower(default_result):
     # The optimum beats a plausible alternative: the optimal start, then the constant power
     # that empties W' exactly at the line (found by bisection on the replay).
     from pacing.io.power import PowerProfile
-    from pacing.simulate import simulate
+    from pacing.simulation import simulate
 
     t, p = default_result.power_against_time()
     early = t < 20.0
@@ -262,7 +262,7 @@ def test_track_without_a_home_straight_is_named():
         (lambda: PacingOptimizer("default"), "PacingOptimizer: problem must be a pacing.problem"),
         (lambda: optimize(None), "optimize: problem must be a pacing.problem.Problem"),
         (lambda: PacingOptimizer(Problem(), "radau"), "method must be a pacing.collocation"),
-        (lambda: optimize(Problem(), solver={"tol": 1}), "solver must be a pacing.optimize"),
+        (lambda: optimize(Problem(), solver={"tol": 1}), "solver must be a pacing.optimization"),
     ],
 )
 def test_wrong_argument_types_are_type_errors(call, message):

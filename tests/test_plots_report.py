@@ -17,15 +17,15 @@ import numpy as np
 import pytest
 
 from pacing import analysis, plots, report
-from pacing import compare as compare_module
+from pacing import comparison as compare_module
 from pacing.cli import main
-from pacing.compare import compare, first_order_difference, problem_changes
+from pacing.comparison import compare, first_order_difference, problem_changes
 from pacing.io import splits as splits_io
 from pacing.io.scenarios import load_scenarios
-from pacing.optimize import PacingOptimizer
+from pacing.optimization import PacingOptimizer
 from pacing.problem import Problem, with_value
 from pacing.ride import Ride
-from pacing.simulate import simulate
+from pacing.simulation import simulate
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 LAP = 250.0

@@ -35,7 +35,7 @@ import numpy as np
 import pytest
 
 from pacing.io.power import PowerProfile
-from pacing.optimize import Collocation, PacingOptimizer
+from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Environment, Problem, Rider
 from pacing.sensitivity import (
     GRADIENT_DT_S,
@@ -45,7 +45,7 @@ from pacing.sensitivity import (
     optimum_sensitivities,
     simulation_sensitivities,
 )
-from pacing.simulate import simulate
+from pacing.simulation import simulate
 
 DT = GRADIENT_DT_S  # the default the user gets
 FD_STEP = 1e-2

@@ -21,7 +21,7 @@ from pacing.io.power import PowerProfile, read_csv, read_fit
 from pacing.io.results import write_ride_csv
 from pacing.model import PARAMETER_NAMES, parameter_vector
 from pacing.problem import Bike, Event, GenericProfile, Problem
-from pacing.simulate import (
+from pacing.simulation import (
     RECORD_NAMES,
     RK4_DT_S,
     SERIES_NAMES,

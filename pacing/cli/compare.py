@@ -17,7 +17,7 @@ DERIVED = {
     "rider.drag_area_m2": ("drag area CdA used", "m^2", "eq. 15"),
     "environment.air_pressure_pa": ("air pressure used", "Pa", "eq. 14"),
 }
-"""Derived quantities that :func:`pacing.compare.problem_changes` lists: label, unit, source."""
+"""Derived quantities that :func:`pacing.comparison.problem_changes` lists: label, unit, source."""
 
 
 def toml_value(value) -> str:
@@ -53,7 +53,7 @@ def _print_changes(changes) -> None:
 def run(args) -> int:
     """Optimise two scenarios and print the difference in finish and lap times."""
     from pacing.cli._common import clock
-    from pacing.compare import compare, first_order_difference
+    from pacing.comparison import compare, first_order_difference
     from pacing.io.scenarios import load_scenarios
 
     base, other, base_label, other_label = load_scenarios(args.base, args.other, args.overrides)

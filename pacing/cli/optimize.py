@@ -12,7 +12,7 @@ def run(args) -> int:
     """Find the fastest pacing for a problem and print the plan a coach can ride to."""
     from pacing.io.problems import load_problem
     from pacing.io.results import write_json, write_series_csv
-    from pacing.optimize import SERIES_KEYS, Collocation, IpoptSettings, PacingOptimizer
+    from pacing.optimization import SERIES_KEYS, Collocation, IpoptSettings, PacingOptimizer
 
     problem = load_problem(args.problem, args.overrides)
     settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}

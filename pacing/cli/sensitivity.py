@@ -46,7 +46,7 @@ def _replay_sensitivities(problem, path: str, continue_generic: bool):
     """
     from pacing.io.power import read_power_file
     from pacing.sensitivity import GRADIENT_DT_S, simulation_sensitivities
-    from pacing.simulate import simulate
+    from pacing.simulation import simulate
 
     power = read_power_file(path)
     replay = simulate(problem, power, dt=GRADIENT_DT_S, continue_with_generic=continue_generic)

@@ -30,7 +30,7 @@ def run(args) -> int:
     """Replay a power profile (the problem's generic one or a file) through the model."""
     from pacing.energy import TauModel
     from pacing.io.problems import load_problem
-    from pacing.simulate import simulate
+    from pacing.simulation import simulate
 
     problem = load_problem(args.problem, args.overrides)
     power = None

@@ -13,10 +13,10 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import MultipleLocator
 
 from pacing.analysis import ride_of
-from pacing.optimize import OptimalPacing
+from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.ride import SERIES_UNITS, Ride, clock
-from pacing.simulate import SimulationResult
+from pacing.simulation import SimulationResult
 from pacing.velodrome import Velodrome
 
 KMH = 3.6

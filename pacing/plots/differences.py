@@ -114,7 +114,7 @@ def agreement_figure(optimum: Ride, replay: Ride) -> Figure:
     optimum : OptimalPacing
         The optimiser's result.
     replay : SimulationResult
-        Its power against time ridden through :func:`pacing.simulate.simulate`.
+        Its power against time ridden through :func:`pacing.simulation.simulate`.
 
     Returns
     -------
@@ -209,7 +209,7 @@ def comparison_figure(comparison: Any) -> Figure:
 
     Parameters
     ----------
-    comparison : pacing.compare.Comparison
+    comparison : pacing.comparison.Comparison
         The two optima.
 
     Returns

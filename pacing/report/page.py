@@ -7,7 +7,7 @@ from typing import Any
 
 from pacing import __version__, plots
 from pacing.analysis import ActualSplits, Analysis, analyse
-from pacing.optimize import OptimalPacing
+from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report import sections
 from pacing.report._html import escape, page
@@ -15,7 +15,7 @@ from pacing.report.figures import figures_section, report_figures
 from pacing.report.schedule import describe, schedule_csv, schedule_html, schedule_table
 from pacing.report.schedule import schedule_rows as _schedule_rows
 from pacing.ride import Ride
-from pacing.simulate import SimulationResult
+from pacing.simulation import SimulationResult
 
 __all__ = ["CITATION", "REPORT_FILES", "Report", "build_report", "render_analysis", "render_report"]
 

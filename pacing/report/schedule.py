@@ -8,11 +8,11 @@ import math
 
 from pacing import __version__
 from pacing.analysis import ride_of
-from pacing.optimize import OptimalPacing
+from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report._html import escape, number, page
 from pacing.ride import Ride, clock, half_lap_table
-from pacing.simulate import SimulationResult
+from pacing.simulation import SimulationResult
 
 __all__ = [
     "SCHEDULE_COLUMNS",

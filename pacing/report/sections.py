@@ -8,11 +8,11 @@ from typing import Any
 import numpy as np
 
 from pacing.analysis import Analysis, ride_of
-from pacing.optimize import OptimalPacing
+from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report._html import escape, key_value_table, number
 from pacing.ride import Ride, clock
-from pacing.simulate import SimulationResult
+from pacing.simulation import SimulationResult
 
 __all__ = [
     "inputs_section",
