@@ -476,11 +476,11 @@ class Ride:
         return (f"pacing {type(self).__name__}: problem {self.problem_name}, finish {finish}",)
 
     def to_dataframe(self) -> pandas.DataFrame:
-        """The series as a pandas DataFrame (needs the optional ``pandas`` package)."""
+        """Every series, one column each, as a pandas DataFrame (needs the optional pandas)."""
         try:
             import pandas
         except ImportError:
             raise ImportError(
                 "Ride.to_dataframe needs pandas: pip install 'pacing[pandas]'"
             ) from None
-        return pandas.DataFrame(check_series(self.series_table()))
+        return pandas.DataFrame(check_series(self.series))

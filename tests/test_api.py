@@ -59,3 +59,15 @@ def test_core_simulate_refuses_a_path():
 
     with pytest.raises(TypeError, match="read_power_file"):
         simulate(pacing.load_problem("default"), str(DATA / "golden_cheetah.csv"))
+
+
+def test_both_kinds_of_ride_carry_the_common_series():
+    from pacing.ride import SERIES_NAMES
+
+    problem = pacing.load_problem("default", ["event.distance_m=1000"])
+    plan = pacing.optimize(problem, pacing.Collocation(intervals=60))
+    ride = pacing.simulate(problem)
+    for result in (plan, ride):
+        assert isinstance(result, pacing.Ride)
+        assert set(SERIES_NAMES) <= set(result.series)
+        assert set(SERIES_NAMES) <= set(result.to_dataframe().columns)
