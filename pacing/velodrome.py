@@ -22,6 +22,11 @@ import numpy as np
 
 from pacing._backend import backend
 
+MIN_REGION_LENGTH_M = 1.0
+"""Shortest straight or constant-radius arc of a velodrome [m]. Real tracks have tens of
+metres of each; the collocation mesh has knots on every region boundary, so a region of
+zero length would be an interval of zero length."""
+
 
 class Region(enum.IntEnum):
     """The eight regions of a lap, in riding order from the pursuit line."""
@@ -187,6 +192,32 @@ class Velodrome:
                 f"lap_length_m = {self.lap_length_m:g} is too short for bend_radius_m = "
                 f"{self.bend_radius_m:g} and transition_length_m = {self.transition_length_m:g} "
                 f"(needs at least {self.lap_length_m - 2 * self.straight_length_m:.2f} m)"
+            )
+        self._check_region_lengths()
+        for field_name in ("name", "source"):
+            value = getattr(self, field_name)
+            if not isinstance(value, str):
+                raise ValueError(f"velodrome.{field_name} must be a string, got {value!r}")
+
+    def _check_region_lengths(self):
+        """Refuse arcs and straights shorter than :data:`MIN_REGION_LENGTH_M`."""
+        if self.arc_length_m < MIN_REGION_LENGTH_M:
+            raise ValueError(
+                f"velodrome: the bends have no arc: bend_radius_m = {self.bend_radius_m:g} m "
+                f"and transition_length_m = {self.transition_length_m:g} m leave "
+                f"{self.arc_length_m:.2f} m of constant-radius arc in each bend (pi * "
+                f"bend_radius_m - transition_length_m); it must be at least "
+                f"{MIN_REGION_LENGTH_M:g} m: shorten the transitions or widen the bends"
+            )
+        if self.straight_length_m < MIN_REGION_LENGTH_M:
+            bends = self.lap_length_m - 2 * self.straight_length_m
+            raise ValueError(
+                f"velodrome: the straights are {self.straight_length_m:.2f} m long: "
+                f"lap_length_m = {self.lap_length_m:g} m leaves that much after two bends of "
+                f"{bends / 2:.2f} m (bend_radius_m = {self.bend_radius_m:g} m, "
+                f"transition_length_m = {self.transition_length_m:g} m); each straight must be "
+                f"at least {MIN_REGION_LENGTH_M:g} m (a lap of at least "
+                f"{bends + 2 * MIN_REGION_LENGTH_M:.2f} m)"
             )
 
     @property

@@ -104,3 +104,38 @@ def test_symbolic_geometry_matches_numeric():
 def test_bad_geometry_is_named(kwargs, message):
     with pytest.raises(ValueError, match=message):
         Velodrome(**kwargs)
+
+
+def test_bend_without_arc_is_refused():
+    # Transitions of pi * 10 m on 10 m bends leave no arc (the straights are 62.17 m): the
+    # geometry closes, but the collocation mesh would get intervals of zero length.
+    with pytest.raises(
+        ValueError,
+        match=r"^velodrome: the bends have no arc: bend_radius_m = 10 m and transition_length_m "
+        r"= 31\.4159 m leave 0\.00 m of constant-radius arc in each bend .* it must be at least "
+        r"1 m: shorten the transitions or widen the bends$",
+    ):
+        Velodrome(bend_radius_m=10.0, transition_length_m=math.pi * 10.0)
+    # pi * 10 - 30.5 = 0.916 m of arc: still too short; 30 m leaves 1.416 m.
+    with pytest.raises(ValueError, match=r"leave 0\.92 m of constant-radius arc"):
+        Velodrome(bend_radius_m=10.0, transition_length_m=30.5)
+    assert Velodrome(bend_radius_m=10.0, transition_length_m=30.0).arc_length_m > 1.0
+
+
+def test_straights_of_zero_length_are_refused():
+    # 2 pi 22 + 2 * 17 = 172.23 m of bends: a lap of that length has no straights.
+    with pytest.raises(
+        ValueError,
+        match=r"^velodrome: the straights are 0\.00 m long: lap_length_m = 172\.23 m leaves that "
+        r"much after two bends of 86\.12 m .* each straight must be at least 1 m \(a lap of at "
+        r"least 174\.23 m\)$",
+    ):
+        Velodrome(lap_length_m=2 * math.pi * 22.0 + 34.0)
+    assert Velodrome(lap_length_m=174.3).straight_length_m > 1.0
+
+
+@pytest.mark.parametrize("field", ["name", "source"])
+@pytest.mark.parametrize("value", [5, None, ["a"]])
+def test_name_and_source_are_strings(field, value):
+    with pytest.raises(ValueError, match=rf"^velodrome\.{field} must be a string, got "):
+        Velodrome(**{field: value})
