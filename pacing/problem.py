@@ -7,6 +7,7 @@ marked estimates elsewhere; ``shared/reference/published-figures.md`` lists the 
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -210,6 +211,88 @@ class Event:
             _check_range("event", "start_speed_mps", self.start_speed_mps, 1.0, 30.0)
 
 
+MAX_POWER_W = 4000.0
+"""Highest power a power file may hold at any instant [W] (peak). The best track sprinters
+reach about 2,500-2,800 W for a second; a sample above 4,000 W is a recording error or the
+wrong column, not a ride."""
+
+MAX_SUSTAINED_POWER_W = 3000.0
+"""Highest mean power a profile may hold over :data:`SUSTAINED_WINDOW_S` [W] (sustained)."""
+
+SUSTAINED_WINDOW_S = 10.0
+"""Window of the sustained bound [s]: no rider holds 3,000 W for 10 s."""
+
+MAX_PROFILE_POWER_W = 3500.0
+"""Highest power of a point of a generic profile [W] (the highest ``rider.peak_power_w``)."""
+
+
+def highest_mean_power(time_s, power_w, window_s: float) -> tuple[float, float]:
+    """Highest mean of a linearly interpolated power profile over a window of given length.
+
+    The windows are those that start or end at a sample and lie within the profile; their
+    means are exact for the linear interpolation (trapezoid rule).
+
+    Parameters
+    ----------
+    time_s : array_like
+        Sample times [s], increasing, at least 2.
+    power_w : array_like
+        Power at each sample [W].
+    window_s : float
+        Length of the window [s], > 0.
+
+    Returns
+    -------
+    mean_w, start_s : float
+        The highest mean [W] and the start of its window [s]; both NaN if the profile is
+        shorter than the window.
+    """
+    t = np.asarray(time_s, dtype=float)
+    p = np.asarray(power_w, dtype=float)
+    if t[-1] - t[0] < window_s:
+        return math.nan, math.nan
+    energy = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])
+
+    def energy_at(x):
+        k = np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2)
+        return energy[k] + 0.5 * (p[k] + np.interp(x, t, p)) * (x - t[k])
+
+    starts = np.concatenate([t[t <= t[-1] - window_s], t[t >= t[0] + window_s] - window_s])
+    means = (energy_at(starts + window_s) - energy_at(starts)) / window_s
+    best = int(np.argmax(means))
+    return float(means[best]), float(starts[best])
+
+
+def _brief(value) -> str:
+    """A value for a one-line message: its repr, shortened if long."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape}"
+    text = repr(value)
+    return text if len(text) <= 80 else f"{text[:60]}... ({len(text)} characters)"
+
+
+def _check_numbers(section: str, name: str, values, unit: str) -> np.ndarray:
+    """``values`` as a 1-D float array; ValueError naming ``section.name`` unless flat.
+
+    Flat means a list (or tuple, or 1-D array) of finite numbers, no booleans or strings.
+    """
+    listlike = isinstance(values, tuple | list) or (
+        isinstance(values, np.ndarray) and values.ndim == 1
+    )
+    if not listlike:
+        raise ValueError(
+            f"{section}.{name} must be a list of numbers [{unit}], got {_brief(values)}"
+        )
+    for i, value in enumerate(values):
+        number = isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+        if not number or not math.isfinite(value):
+            raise ValueError(
+                f"{section}.{name}[{i}] must be a finite number [{unit}], got {_brief(value)} "
+                f"(the list must be flat)"
+            )
+    return np.asarray(values, dtype=float).reshape(-1)
+
+
 @dataclass(frozen=True)
 class GenericProfile:
     """A generic pursuit power profile: power against time, linear between points.
@@ -217,6 +300,10 @@ class GenericProfile:
     The paper rides a generic profile where no measured one covers the race. Power is held at
     the last value after the last point. The default is an estimate for the default rider: a
     hard start easing to a steady power a little above CP.
+
+    Each point's power is in ``[0, MAX_PROFILE_POWER_W]`` and the mean over any
+    :data:`SUSTAINED_WINDOW_S` window (the held last power included) at most
+    :data:`MAX_SUSTAINED_POWER_W`, the bound of power files.
     """
 
     time_s: tuple[float, ...] = (0.0, 4.0, 8.0, 14.0, 20.0, 30.0)
@@ -225,17 +312,29 @@ class GenericProfile:
     """Power at each point [W]."""
 
     def __post_init__(self):
-        t = np.asarray(self.time_s, dtype=float)
-        p = np.asarray(self.power_w, dtype=float)
+        t = _check_numbers("profile", "time_s", self.time_s, "s")
+        p = _check_numbers("profile", "power_w", self.power_w, "W")
         if t.ndim != 1 or t.size < 1 or t.size != p.size:
             raise ValueError(
                 f"profile.time_s and profile.power_w must be lists of equal length >= 1, got "
                 f"{t.size} and {p.size} values"
             )
         if t[0] != 0 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
-            raise ValueError(f"profile.time_s must start at 0 and increase, got {list(t)}")
-        if np.any(p < 0) or np.any(p > 3500) or not np.all(np.isfinite(p)):
-            raise ValueError(f"profile.power_w must be in [0, 3500] W, got {list(p)}")
+            raise ValueError(f"profile.time_s must start at 0 and increase, got {t.tolist()}")
+        bad = np.flatnonzero((p < 0) | (p > MAX_PROFILE_POWER_W))
+        if bad.size:
+            raise ValueError(
+                f"profile.power_w must be in [0, {MAX_PROFILE_POWER_W:g}] W, got "
+                f"power_w[{bad[0]}] = {p[bad[0]]:g} W"
+            )
+        held = np.append(t, t[-1] + SUSTAINED_WINDOW_S), np.append(p, p[-1])
+        mean, start = highest_mean_power(*held, SUSTAINED_WINDOW_S)
+        if mean > MAX_SUSTAINED_POWER_W:
+            raise ValueError(
+                f"profile.power_w holds a mean of {mean:.0f} W over the {SUSTAINED_WINDOW_S:g} s "
+                f"from t = {start:g} s (the last power is held), above the "
+                f"{MAX_SUSTAINED_POWER_W:g} W sustained bound"
+            )
 
     def power_at(self, time_s) -> np.ndarray:
         """Power [W] at ``time_s`` (linear between points, held after the last)."""

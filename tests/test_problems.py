@@ -2,6 +2,7 @@
 
 import dataclasses
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -9,12 +10,13 @@ import textwrap
 import pytest
 
 from pacing.io.problems import (
+    apply_overrides,
     builtin_problems,
     builtin_velodromes,
     load_problem,
     load_velodrome,
 )
-from pacing.problem import Bike, Environment, Event, Problem, Rider
+from pacing.problem import Bike, Environment, Event, GenericProfile, Problem, Rider
 
 MINIMAL = """
 name = "mine"
@@ -208,3 +210,194 @@ def test_derived_quantities():
     assert b.development_m == pytest.approx(8.982857, rel=1e-6)
     e = Environment(pressure_pa=101325.0, relative_humidity_pct=0.0, temperature_c=0.0)
     assert e.air_density == pytest.approx(1.29224, abs=1e-5)
+
+
+# ------------------------------------------------------------------------------------------
+# Arguments of the wrong type
+
+
+@pytest.mark.parametrize("value", [5, 2.5, b"default", ["default"]])
+def test_load_problem_path_of_the_wrong_type(value):
+    with pytest.raises(
+        TypeError,
+        match=r"^load_problem: expected a built-in name or the path of a TOML file \(str or "
+        rf"os\.PathLike\), got {type(value).__name__} ",
+    ):
+        load_problem(value)
+
+
+def test_load_velodrome_path_of_the_wrong_type():
+    with pytest.raises(TypeError, match=r"^load_velodrome: expected a built-in name .* got int 5"):
+        load_velodrome(5)
+
+
+def test_overrides_must_be_a_list_of_strings():
+    with pytest.raises(
+        TypeError,
+        match=re.escape(
+            "load_problem: overrides must be a list of 'SECTION.KEY=VALUE' strings, got str "
+            "'rider.cda_m2=0.2'; write ['rider.cda_m2=0.2']"
+        ),
+    ):
+        load_problem("default", "rider.cda_m2=0.2")
+    with pytest.raises(TypeError, match=r"strings, got float 0\.2 in it"):
+        load_problem("default", ["rider.cda_m2=0.2", 0.2])
+    with pytest.raises(TypeError, match="apply_overrides: overrides must be a list"):
+        apply_overrides({}, "rider.cda_m2=0.2", "here")
+    assert load_problem("default", ("rider.cda_m2=0.2",)).rider.cda_m2 == 0.2
+
+
+# ------------------------------------------------------------------------------------------
+# What the TOML parser cannot read
+
+
+def test_deeply_nested_toml_is_a_value_error(tmp_path):
+    path = write(tmp_path, "x = " + "[" * 2000 + "]" * 2000 + "\n")
+    with pytest.raises(
+        ValueError, match=re.escape(f"{path}: not valid TOML (arrays or tables nested too deeply)")
+    ) as info:
+        load_problem(path)
+    assert "\n" not in str(info.value)
+    path = write(tmp_path, "x = " + "{a = " * 2000 + "1" + "}" * 2000 + "\n", "tables.toml")
+    with pytest.raises(ValueError, match="nested too deeply"):
+        load_velodrome(path)
+    with pytest.raises(ValueError, match=r"^--set 'profile.power_w=\[\[\[.*characters\): arrays"):
+        load_problem(overrides=["profile.power_w=" + "[" * 2000 + "]" * 2000])
+
+
+def test_override_value_on_two_lines():
+    # Parsed as TOML, the second line would set rider.mass_kg unseen.
+    with pytest.raises(ValueError, match=r"^--set 'rider.cda_m2=0.2\\nrider.mass_kg = 5': a value"):
+        load_problem(overrides=["rider.cda_m2=0.2\nrider.mass_kg = 5"])
+
+
+def test_toml_that_is_not_text(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_bytes(b"\xff\xfe\x00name")
+    with pytest.raises(ValueError, match=re.escape(f"{path}: cannot be read as a TOML text file")):
+        load_problem(path)
+    folder = tmp_path / "folder.toml"
+    folder.mkdir()
+    with pytest.raises(ValueError, match=re.escape(f"{folder}: cannot be read as a TOML")):
+        load_problem(folder)
+
+
+# ------------------------------------------------------------------------------------------
+# Values that are not what their key says
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            ('name = "mine"', 'name = "mine"\ndescription = 5'),
+            "'description' must be a string, got 5",
+        ),
+        (
+            ('name = "mine"', 'name = "mine"\nsource = ["a"]'),
+            r"'source' must be a string, got \['a'\]",
+        ),
+        (
+            ('preset = "generic-250"', 'name = 250\npreset = "generic-250"'),
+            "velodrome.name must be a",
+        ),
+        (
+            ('preset = "generic-250"', "source = 1\npreset = 'generic-250'"),
+            "velodrome.source must be",
+        ),
+        (("[event]", "[profile]\ntime_s = [0, 1]\npower_w = [[300], [200]]\n[event]"), "power_w"),
+    ],
+)
+def test_values_of_the_wrong_kind_name_the_key(tmp_path, edit, message):
+    old, new = edit
+    path = write(tmp_path, MINIMAL.replace(old, new, 1))
+    with pytest.raises(ValueError, match=re.escape(f"{path}: ") + ".*" + message) as info:
+        load_problem(path)
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("item", "message"),
+    [
+        (
+            "profile.power_w=[[1300],[1250]]",
+            r"profile.power_w\[0\] must be a finite number \[W\], got \[1300\]",
+        ),
+        (
+            "profile.power_w=[1e300,1,1,1,1,1]",
+            r"profile.power_w must be in \[0, 3500\] W, got power_w\[0\] = 1e\+300 W",
+        ),
+        (
+            "profile.power_w=[1,1,1,1,1,true]",
+            r"profile.power_w\[5\] must be a finite number \[W\], got True",
+        ),
+        (
+            "profile.power_w=[1,1,1,1,1,nan]",
+            r"profile.power_w\[5\] must be a finite number \[W\], got nan",
+        ),
+        ("profile.time_s=abc", r"profile.time_s must be a list of numbers \[s\], got 'abc'"),
+        (
+            "profile.time_s=[0,1,2,3,4,'5']",
+            r"profile.time_s\[5\] must be a finite number \[s\], got '5'",
+        ),
+        ("velodrome.name=5", "velodrome.name must be a string, got 5"),
+        ("velodrome.source=[1]", r"velodrome.source must be a string, got \(1,\)"),
+    ],
+)
+def test_bad_override_values_blame_the_override(item, message):
+    with pytest.raises(ValueError, match="^" + re.escape(f"--set {item}: ") + message) as info:
+        load_problem(overrides=[item])
+    assert "default.toml" not in str(info.value) and "\n" not in str(info.value)
+
+
+def test_generic_profile_has_the_sustained_bound():
+    # 3400 W held after the last point: a 10 s mean of 3400 W.
+    with pytest.raises(
+        ValueError,
+        match=r"profile.power_w holds a mean of 3400 W over the 10 s from t = 0 s \(the last "
+        r"power is held\), above the 3000 W sustained bound",
+    ):
+        GenericProfile((0.0,), (3400.0,))
+    # 3400 W for 5 s, then 1000 W: the best window, [0, 10] s, averages
+    # (5 * 3400 + 1 * 2200 + 4 * 1000) / 10 = 2320 W.
+    assert GenericProfile((0.0, 5.0, 6.0), (3400.0, 3400.0, 1000.0)).power_w[0] == 3400.0
+
+
+# ------------------------------------------------------------------------------------------
+# Who is to blame: the file or the override
+
+
+def test_the_file_is_blamed_for_its_own_errors(tmp_path):
+    path = write(tmp_path, MINIMAL.replace("mass_kg = 70.0", "mass_kg = 700.0", 1))
+    with pytest.raises(ValueError, match=re.escape(f"{path}: rider.mass_kg must be in")):
+        load_problem(path, ["rider.cda_m2=0.25"])
+    # An override that fixes the file's error, then one that makes another.
+    with pytest.raises(ValueError, match=r"^--set rider.cp_w=5000: rider.cp_w must be in"):
+        load_problem(path, ["rider.mass_kg=70", "rider.cp_w=5000"])
+
+
+def test_eq15_override_replaces_the_files_cda():
+    with pytest.raises(
+        ValueError,
+        match=r"^--set rider.height_m=1.8: 'rider.height_m' needs 'rider.drag_coefficient' as "
+        r"well for eq. 15's frontal area \(or give 'rider.cda_m2' instead of both\)$",
+    ):
+        load_problem(overrides=["rider.height_m=1.8"])
+    with pytest.warns(
+        UserWarning,
+        match=r"--set rider.height_m=1.8, rider.drag_coefficient=0.6: eq. 15's frontal area "
+        r"replaces the rider.cda_m2 = 0.19 of .*default.toml$",
+    ):
+        rider = load_problem(overrides=["rider.height_m=1.8", "rider.drag_coefficient=0.6"]).rider
+    assert rider.cda_m2 is None and rider.height_m == 1.8 and rider.drag_coefficient == 0.6
+    with pytest.raises(
+        ValueError,
+        match=r"^--set 'rider.cda_m2=0.2' and --set 'rider.height_m=1.8': give either "
+        r"rider.cda_m2 or rider.height_m with rider.drag_coefficient, not both$",
+    ):
+        load_problem(overrides=["rider.cda_m2=0.2", "rider.height_m=1.8"])
+
+
+def test_eq15_override_on_a_file_without_cda_does_not_warn(tmp_path):
+    text = MINIMAL.replace("cda_m2 = 0.2", "height_m = 1.80\ndrag_coefficient = 0.6")
+    assert load_problem(write(tmp_path, text), ["rider.height_m=1.7"]).rider.height_m == 1.7

@@ -7,13 +7,18 @@ values came from. ``[velodrome]`` may name a built-in or file velodrome with
 ``preset = "saint-quentin"`` (or a path relative to the problem file) and override its keys.
 
 An unknown key, a missing required key or a value out of range is a ``ValueError`` whose
-one-line message names the file and the key.
+one-line message names the file and the key; when the value came from an override
+(``pacing --set``), the message names the override instead of the file. An argument of the
+wrong type (a path that is not a string, overrides that are not a list of strings) is a
+``TypeError``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 import tomllib
+import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -49,15 +54,52 @@ def builtin_velodromes() -> list[str]:
     return sorted(p.stem for p in _builtin_dir("velodromes").glob("*.toml"))
 
 
+def _check_path(function: str, name_or_path) -> None:
+    """Raise TypeError unless ``name_or_path`` is a str or an os.PathLike."""
+    if not isinstance(name_or_path, str | os.PathLike):
+        raise TypeError(
+            f"{function}: expected a built-in name or the path of a TOML file (str or "
+            f"os.PathLike), got {type(name_or_path).__name__} {name_or_path!r}"
+        )
+
+
+def _check_overrides(function: str, overrides) -> list[str]:
+    """``overrides`` as a list; TypeError unless it is a list (or tuple) of strings."""
+    if overrides is None:
+        return []
+    if not isinstance(overrides, list | tuple):
+        hint = f"; write [{overrides!r}]" if isinstance(overrides, str) else ""
+        raise TypeError(
+            f"{function}: overrides must be a list of 'SECTION.KEY=VALUE' strings, got "
+            f"{type(overrides).__name__} {overrides!r}{hint}"
+        )
+    for item in overrides:
+        if not isinstance(item, str):
+            raise TypeError(
+                f"{function}: overrides must be a list of 'SECTION.KEY=VALUE' strings, got "
+                f"{type(item).__name__} {item!r} in it"
+            )
+    return list(overrides)
+
+
+def _loads(text: str) -> dict[str, Any]:
+    """Parse TOML; every failure of the parser is a TOMLDecodeError (with its reason)."""
+    try:
+        return tomllib.loads(text)
+    except RecursionError:
+        # tomllib recurses once per nested array or inline table.
+        raise tomllib.TOMLDecodeError("arrays or tables nested too deeply") from None
+
+
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ValueError(f"{path}: no such file") from None
-    except (IsADirectoryError, UnicodeDecodeError, PermissionError) as exc:
+    except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: cannot be read as a TOML text file ({exc})") from None
     try:
-        return tomllib.loads(text)
+        return _loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML ({exc})") from None
 
@@ -103,8 +145,9 @@ def _build(cls, kwargs: dict[str, Any], section: str, where: str):
         raise ValueError(f"{where}: {exc}") from None
 
 
-def load_velodrome(name_or_path: str | Path) -> Velodrome:
+def load_velodrome(name_or_path: str | os.PathLike) -> Velodrome:
     """Read a velodrome TOML file (a built-in name or a path)."""
+    _check_path("load_velodrome", name_or_path)
     path = resolve(name_or_path, "velodromes")
     data = _read_toml(path)
     kwargs = _section_kwargs(Velodrome, data, "velodrome", str(path))
@@ -132,43 +175,98 @@ def _velodrome_from_table(table: dict[str, Any], base_dir: Path, where: str) -> 
 
 def _parse_value(text: str) -> Any:
     """A ``--set`` value as TOML (numbers, booleans, quoted strings, lists) or a bare string."""
+    if "\n" in text or "\r" in text:
+        raise ValueError("a value must be on one line")
     try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+        return _loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError as exc:
+        if "nested too deeply" in str(exc):
+            raise ValueError(str(exc)) from None
         return text
 
 
+def _shown(item: str, quoted: bool = True) -> str:
+    """An override for a message: its repr (or itself), shortened if long."""
+    if len(item) <= 80:
+        return repr(item) if quoted else item
+    return f"{item[:60]!r}... ({len(item)} characters)"
+
+
+_EQ15_KEYS = ("height_m", "drag_coefficient")
+"""Rider keys of eq. 15's frontal area; setting one by override replaces ``cda_m2``."""
+_EQ15_RIDER_KEYS = tuple(f"rider.{key}" for key in _EQ15_KEYS)
+
+
 def apply_overrides(data: dict[str, Any], overrides: list[str], where: str) -> dict[str, Any]:
-    """Apply ``SECTION.KEY=VALUE`` overrides to raw problem data (before it is checked)."""
+    """Apply ``SECTION.KEY=VALUE`` overrides to raw problem data (before it is checked).
+
+    Values are TOML, or a bare string if they do not parse. An override of
+    ``rider.height_m`` or ``rider.drag_coefficient`` asks for eq. 15's frontal area, so it
+    wins over the data's ``rider.cda_m2``, which is dropped (:func:`load_problem` warns when
+    it does so); both eq. 15 keys are then needed, and an override of ``rider.cda_m2`` with
+    them is refused.
+
+    Raises
+    ------
+    TypeError
+        If ``overrides`` is not a list of strings.
+    ValueError
+        Naming the override: not ``SECTION.KEY=VALUE``, unknown section or key, a value
+        on more than one line or nested too deeply.
+    """
+    overrides = _check_overrides("apply_overrides", overrides)
     data = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
+    cda_items, eq15_items = [], []  # overrides of rider.cda_m2, of eq. 15's keys
     for item in overrides:
+        shown = _shown(item)
         key, sep, text = item.partition("=")
         section, dot, name = key.strip().partition(".")
         if not sep or not dot or not name:
-            raise ValueError(f"--set {item!r}: expected SECTION.KEY=VALUE, e.g. rider.cda_m2=0.19")
+            raise ValueError(f"--set {shown}: expected SECTION.KEY=VALUE, e.g. rider.cda_m2=0.19")
         if section not in SECTIONS:
             raise ValueError(
-                f"--set {item!r}: unknown section {section!r} (known: {', '.join(SECTIONS)})"
+                f"--set {shown}: unknown section {section!r} (known: {', '.join(SECTIONS)})"
             )
         allowed = field_names(SECTIONS[section]) + (["preset"] if section == "velodrome" else [])
         if name not in allowed:
             raise ValueError(
-                f"--set {item!r}: unknown key '{section}.{name}' (known keys: {', '.join(allowed)})"
+                f"--set {shown}: unknown key '{section}.{name}' (known keys: {', '.join(allowed)})"
             )
-        data.setdefault(section, {})[name] = _parse_value(text.strip())
-        if section == "rider" and name in ("height_m", "drag_coefficient"):
-            data[section].pop("cda_m2", None)
+        try:
+            value = _parse_value(text.strip())
+        except ValueError as exc:
+            raise ValueError(f"--set {shown}: {exc}") from None
+        table = data.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ValueError(f"{where}: '{section}' must be a table, got {table!r}")
+        table[name] = value
+        if section == "rider" and name == "cda_m2":
+            cda_items.append(item)
+        elif section == "rider" and name in _EQ15_KEYS:
+            eq15_items.append(item)
+    if eq15_items and cda_items:
+        raise ValueError(
+            f"--set {_shown(cda_items[0])} and --set {_shown(eq15_items[0])}: give either "
+            f"rider.cda_m2 or rider.height_m with rider.drag_coefficient, not both"
+        )
+    if eq15_items:
+        data["rider"].pop("cda_m2", None)
     return data
 
 
 def problem_from_dict(data: dict[str, Any], where: str = "<problem>", base_dir: Path | None = None):
     """Build a :class:`Problem` from parsed TOML data; ``where`` names it in errors."""
+    if not isinstance(data, dict):
+        raise TypeError(f"problem_from_dict: data must be a dict, got {type(data).__name__}")
     base_dir = base_dir or Path.cwd()
     known_top = set(SECTIONS) | {"name", "description", "source"}
     for key in data:
         if key not in known_top:
             known = ", ".join(sorted(known_top))
             raise ValueError(f"{where}: unknown key '{key}' (known: {known})")
+    for key in ("description", "source"):
+        if key in data and not isinstance(data[key], str):
+            raise ValueError(f"{where}: '{key}' must be a string, got {data[key]!r}")
     for section in REQUIRED_SECTIONS:
         if section not in data:
             raise ValueError(f"{where}: missing table [{section}]")
@@ -184,7 +282,14 @@ def problem_from_dict(data: dict[str, Any], where: str = "<problem>", base_dir: 
             if key not in kwargs:
                 raise ValueError(f"{where}: missing required key '{section}.{key}'")
         if section == "rider" and "cda_m2" not in kwargs:
-            if "height_m" in kwargs or "drag_coefficient" in kwargs:
+            given = [key for key in _EQ15_KEYS if key in kwargs]
+            if len(given) == 1:
+                other = next(key for key in _EQ15_KEYS if key not in kwargs)
+                raise ValueError(
+                    f"{where}: 'rider.{given[0]}' needs 'rider.{other}' as well for eq. 15's "
+                    f"frontal area (or give 'rider.cda_m2' instead of both)"
+                )
+            if given:
                 kwargs["cda_m2"] = None
             else:
                 raise ValueError(
@@ -203,32 +308,91 @@ def problem_from_dict(data: dict[str, Any], where: str = "<problem>", base_dir: 
     return Problem(name=name, **parts)
 
 
-def load_problem(name_or_path: str | Path | None = None, overrides: list[str] | None = None):
+def _blame(error: ValueError, data, overrides: list[str], where: str, base_dir: Path):
+    """The error to raise for a problem that fails once ``overrides`` are applied.
+
+    The overrides are applied one at a time: the first after which the problem fails with
+    the same message is to blame, and the message names it instead of the file; if the
+    file alone fails so, the file is to blame.
+    """
+    message = str(error)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for k in range(len(overrides) + 1):
+            try:
+                problem_from_dict(apply_overrides(data, overrides[:k], where), where, base_dir)
+            except ValueError as partial:
+                if str(partial) != message:
+                    continue
+                if k == 0:
+                    return error
+                detail = message.removeprefix(f"{where}: ")
+                return ValueError(f"--set {_shown(overrides[k - 1], quoted=False)}: {detail}")
+    return error
+
+
+def _warn_dropped_cda(data, overrides: list[str], where: str) -> None:
+    rider = data.get("rider")
+    if not isinstance(rider, dict) or "cda_m2" not in rider:
+        return
+    items = [item for item in overrides if item.partition("=")[0].strip() in _EQ15_RIDER_KEYS]
+    if items:
+        warnings.warn(
+            f"--set {', '.join(items)}: eq. 15's frontal area replaces the rider.cda_m2 = "
+            f"{rider['cda_m2']!r} of {where}",
+            UserWarning,
+            stacklevel=3,
+        )
+
+
+def load_problem(
+    name_or_path: str | os.PathLike | None = None, overrides: list[str] | None = None
+) -> Problem:
     """Read a problem by built-in name or path (default: the built-in default problem).
 
     Parameters
     ----------
-    name_or_path : str or Path, optional
+    name_or_path : str or os.PathLike, optional
         A built-in name (see :func:`builtin_problems`) or a TOML file.
     overrides : list of str, optional
-        ``SECTION.KEY=VALUE`` changes applied before checking, as ``pacing --set`` does.
+        ``SECTION.KEY=VALUE`` changes applied before checking, as ``pacing --set`` does
+        (see :func:`apply_overrides`).
+
+    Returns
+    -------
+    Problem
+        The checked problem.
+
+    Raises
+    ------
+    TypeError
+        If ``name_or_path`` is not a str or os.PathLike, or ``overrides`` not a list of
+        strings.
+    ValueError
+        One line naming the file and the key, or the override (``--set ITEM: ...``) when
+        the bad value came from it.
+
+    Warns
+    -----
+    UserWarning
+        When an override of ``rider.height_m`` or ``rider.drag_coefficient`` replaces the
+        file's ``rider.cda_m2`` by eq. 15's frontal area.
     """
+    if name_or_path is not None:
+        _check_path("load_problem", name_or_path)
+    overrides = _check_overrides("load_problem", overrides)
     path = resolve(name_or_path or DEFAULT_PROBLEM)
     data = _read_toml(path)
+    where = str(path)
     if not overrides:
-        return problem_from_dict(data, str(path), path.parent)
-    data = apply_overrides(data, overrides, str(path))
+        return problem_from_dict(data, where, path.parent)
+    changed = apply_overrides(data, overrides, where)
     try:
-        return problem_from_dict(data, str(path), path.parent)
+        problem = problem_from_dict(changed, where, path.parent)
     except ValueError as exc:
-        # Blame the override, not the file, when the bad value came from --set.
-        message = str(exc)
-        for item in overrides:
-            key = item.partition("=")[0].strip()
-            if key and key in message:
-                detail = message.removeprefix(f"{path}: ")
-                raise ValueError(f"--set {item}: {detail}") from None
-        raise
+        raise _blame(exc, data, overrides, where, path.parent) from None
+    _warn_dropped_cda(data, overrides, where)
+    return problem
 
 
 __all__ = [
