@@ -1,9 +1,11 @@
 """Power files (CSV, FIT) read into PowerProfile, and the profile itself."""
 
 import dataclasses
+import math
 import re
 import shutil
 import struct
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -508,3 +510,318 @@ def test_fit_with_other_extension_is_sniffed(tmp_path, indoor):
     shutil.copy(FIT_DIR / "indoor-trainer-power.fit", renamed)
     with pytest.raises(ValueError, match="it looks like a FIT file, read it with read_fit"):
         read_power_file(renamed)
+
+
+# ------------------------------------------------------------------------------------------
+# Arguments
+
+
+@pytest.mark.parametrize("reader", [read_power_file, read_csv, read_fit])
+@pytest.mark.parametrize("path", [None, 5, b"ride.csv", ["ride.csv"]])
+def test_path_of_the_wrong_type_is_a_type_error(reader, path):
+    with pytest.raises(
+        TypeError,
+        match=rf"^{reader.__name__}: path must be a str or os\.PathLike naming a FIT or CSV "
+        rf"power file, got {type(path).__name__} ",
+    ) as excinfo:
+        reader(path)
+    _one_line_error(excinfo)
+
+
+@pytest.mark.parametrize("reader", [read_power_file, read_csv, read_fit])
+@pytest.mark.parametrize("name", ["missing.csv", "missing.fit", "missing.dat"])
+def test_missing_file_is_a_value_error_naming_it(tmp_path, reader, name):
+    path = tmp_path / name
+    with pytest.raises(ValueError, match=re.escape(f"{path}: no such file")) as excinfo:
+        reader(path)
+    _one_line_error(excinfo)
+    with pytest.raises(ValueError, match=re.escape(f"{tmp_path} is a directory, not a power")):
+        reader(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"max_power_w": "4000"}, TypeError, "max_power_w must be a number"),
+        ({"max_power_w": True}, TypeError, "max_power_w must be a number"),
+        ({"max_power_w": 0.0}, ValueError, r"max_power_w must be > 0 W .*got 0\.0"),
+        ({"max_sustained_power_w": -1}, ValueError, r"max_sustained_power_w must be > 0 W"),
+        ({"max_sustained_power_w": math.nan}, ValueError, "max_sustained_power_w must be > 0"),
+    ],
+)
+def test_bad_bounds_are_named(kwargs, error, match):
+    with pytest.raises(error, match="read_power_file: " + match):
+        read_power_file(DATA / "golden_cheetah.csv", **kwargs)
+
+
+# ------------------------------------------------------------------------------------------
+# CSV: what a number is
+
+
+@pytest.mark.parametrize(
+    ("cell", "value"),
+    [("250", 250), ("+250", 250), ("250.", 250), (".5", 0.5), ("2.5e2", 250), ("25E+1", 250)],
+)
+def test_plain_decimal_numbers_are_read(tmp_path, cell, value):
+    path = _write(tmp_path, "a.csv", f"secs,watts\n0,{cell}\n1,100\n")
+    assert read_csv(path).power_w[0] == value
+
+
+def test_decimal_comma_with_semicolons(tmp_path):
+    path = _write(tmp_path, "a.csv", "secs;watts\n0;250,5\n1;-0,0\n")
+    np.testing.assert_array_equal(read_csv(path).power_w, [250.5, 0.0])
+
+
+@pytest.mark.parametrize(
+    "cell",
+    ["5_50", "1_000.0", "\u0663\u0660\u0660", "0x10", "1e", "5.5.5", "--5", "250W", "2,5"],
+)
+def test_what_python_reads_but_a_power_file_must_not_hold(tmp_path, cell):
+    # "5_50" and "\u0663\u0660\u0660" (Arabic-Indic 300) are numbers to Python's float.
+    path = _write(tmp_path, "a.csv", f'secs,watts\n0,100\n1,"{cell}"\n')
+    with pytest.raises(
+        ValueError,
+        match=re.escape(f"{path}, line 3, column 'watts': {cell!r} is not a number (power cells"),
+    ) as excinfo:
+        read_csv(path)
+    _one_line_error(excinfo)
+
+
+@pytest.mark.parametrize("cell", ["5_50", "1_0:00", "\u0661:00"])
+def test_time_cells_follow_the_same_syntax(tmp_path, cell):
+    path = _write(tmp_path, "a.csv", f"time,watts\n0,100\n{cell},100\n")
+    with pytest.raises(ValueError, match=re.escape(f"line 3, column 'time': cannot read {cell!r}")):
+        read_csv(path)
+
+
+@pytest.mark.parametrize("cell", ["Infinity", "-inf", "+nan", "1e999"])
+def test_non_finite_power_is_refused(tmp_path, cell):
+    path = _write(tmp_path, "a.csv", f"secs,watts\n0,100\n1,{cell}\n")
+    with pytest.raises(
+        ValueError, match=re.escape(f"line 3, column 'watts': power {cell!r} is not finite")
+    ):
+        read_csv(path)
+
+
+def test_cell_over_the_csv_field_limit(tmp_path):
+    path = _write(tmp_path, "a.csv", "secs,watts\n0,100\n1,100\n2," + "9" * 140_000 + "\n")
+    with pytest.raises(
+        ValueError,
+        match=re.escape(f"{path}, line 4: cannot read the row (field larger than field limit"),
+    ) as excinfo:
+        read_csv(path)
+    _one_line_error(excinfo)
+    assert len(str(excinfo.value)) < 200
+
+
+def test_long_cell_is_shortened_in_the_message(tmp_path):
+    path = _write(tmp_path, "a.csv", "secs,watts\n0,100\n1,x" + "9" * 100_000 + "\n")
+    with pytest.raises(ValueError, match=r"is not a number") as excinfo:
+        read_csv(path)
+    assert "(100001 characters)" in str(excinfo.value)
+    assert len(str(excinfo.value)) < 300
+
+
+# ------------------------------------------------------------------------------------------
+# Power bounds
+
+
+def _ride(tmp_path, powers, name="ride.csv"):
+    """A 1 Hz CSV file of the given powers, the first on line 2 at t = 0."""
+    rows = "".join(f"{t},{p}\n" for t, p in enumerate(powers))
+    return _write(tmp_path, name, "secs,watts\n" + rows)
+
+
+def test_peak_bound(tmp_path):
+    path = _ride(tmp_path, [300, 4000, 300, 4000.5, 300])
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            f"{path}: power 4000.5 W at t = 3 s (line 5) is above the 4000 W bound on any "
+            f"sample; if the file is right, read it with a higher max_power_w"
+        ),
+    ) as excinfo:
+        read_power_file(path)
+    _one_line_error(excinfo)
+    assert read_power_file(path, max_power_w=4500).power_w.max() == 4000.5
+    assert read_csv(path, max_power_w=math.inf).power_w.max() == 4000.5
+    with pytest.raises(
+        ValueError, match=r"power 4000\.5 W at t = 3 s \(line 5\) is above the 4000"
+    ):
+        read_csv(path, max_power_w=4000)
+
+
+def test_sustained_bound_is_a_10_s_mean(tmp_path):
+    # 3100 W at t = 5..15 s: the window [5, 15] s averages 3100 W.
+    path = _ride(tmp_path, [200] * 5 + [3100] * 11 + [200] * 10)
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            f"{path}: mean power 3100 W over the 10 s from t = 5 s (line 7) is above the 3000 W "
+            f"sustained bound; if the file is right, read it with a higher max_sustained_power_w"
+        ),
+    ) as excinfo:
+        read_power_file(path)
+    _one_line_error(excinfo)
+    assert read_power_file(path, max_sustained_power_w=3100).power_w.max() == 3100
+    # 3100 W at t = 5..14 s only: the best window, [5, 15] s, holds 9 s at 3100 W and a
+    # ramp from 3100 to 200 W: (9 * 3100 + 1650) / 10 = 2955 W, within the bound.
+    path = _ride(tmp_path, [200] * 5 + [3100] * 10 + [200] * 10, "nine.csv")
+    assert read_power_file(path).power_w.max() == 3100
+
+
+def test_short_file_has_only_the_peak_bound(tmp_path):
+    # 9 s at 3900 W: shorter than the 10 s window.
+    assert read_csv(_ride(tmp_path, [3900] * 10)).duration_s == 9
+
+
+def test_fit_power_bound_and_invalid_value(tmp_path):
+    records = [(T0_FIT, 100, 90), (T0_FIT + 1, 65534, 90), (T0_FIT + 2, 100, 90)]
+    path = _fit_file(tmp_path, records)
+    with pytest.raises(
+        ValueError,
+        match=re.escape(f"{path}: power 65534 W at t = 1 s is above the 4000 W bound on any"),
+    ) as excinfo:
+        read_fit(path)
+    _one_line_error(excinfo)
+    # 65535 is FIT's invalid value of a uint16: no power, the record is skipped.
+    records[1] = (T0_FIT + 1, 65535, 90)
+    profile = read_fit(_fit_file(tmp_path, records))
+    np.testing.assert_array_equal(profile.power_w, [100, 100])
+    assert "1 record(s) without power skipped" in profile.notes
+
+
+# ------------------------------------------------------------------------------------------
+# Damaged FIT files keep the records before the first corrupt one
+
+
+def _damaged(tmp_path, records, name="damaged.fit"):
+    """A FIT file of these records whose file CRC does not match."""
+    data = bytearray(_fit_bytes(records))
+    data[-1] ^= 0xFF
+    path = tmp_path / name
+    path.write_bytes(bytes(data))
+    return path
+
+
+def _ten(**changes):
+    """Ten records, 1 s apart at 100 + i W; ``changes`` maps an index to (stamp, power)."""
+    records = [(T0_FIT + i, 100 + i, 90) for i in range(10)]
+    for i, (stamp, power) in changes.items():
+        records[int(i)] = (stamp, power, 90)
+    return records
+
+
+@pytest.mark.parametrize(
+    ("records", "why"),
+    [
+        # 2^24 + 1 s after record 5, 2^24 - 1 s after record 7
+        (
+            _ten(**{"5": (T0_FIT + 5 + 2**24, 105)}),
+            "its timestamp is 16777217 s after the record before it and 16777215 s after the one",
+        ),
+        (_ten(**{"5": (T0_FIT + 5 + 30, 105)}), "its timestamp is 31 s after the record before"),
+        (_ten(**{"5": (T0_FIT - 1000, 105)}), "its timestamp is 1004 s before the record before"),
+        (_ten(**{"5": (T0_FIT + 5, 65000)}), "its power 65000 W is above max_power_w = 4000 W"),
+    ],
+)
+def test_damaged_fit_keeps_records_before_the_first_corrupt_one(tmp_path, records, why):
+    path = _damaged(tmp_path, records)
+    with pytest.warns(
+        RuntimeWarning,
+        match=re.escape(f"{path}: CRC check failed (FitCRCError: ")
+        + r".*\); "
+        + re.escape(f"record 6 of the 10 with power is corrupt ({why}")
+        + r".*\): "
+        + re.escape("kept the 5 records before it (4 s) and dropped 5")
+        + "$",
+    ):
+        profile = read_fit(path)
+    np.testing.assert_array_equal(profile.time_s, [0, 1, 2, 3, 4])
+    np.testing.assert_array_equal(profile.power_w, [100, 101, 102, 103, 104])
+    assert any(note.startswith("damaged file: record 6 of the 10") for note in profile.notes)
+
+
+def test_the_same_records_in_an_intact_file_are_refused(tmp_path):
+    path = _fit_file(tmp_path, _ten(**{"5": (T0_FIT - 1000, 105)}))
+    with pytest.raises(ValueError, match="record timestamps go backwards by 1004 s at record 6"):
+        read_fit(path)
+    path = _fit_file(tmp_path, _ten(**{"5": (T0_FIT + 5, 65000)}))
+    with pytest.raises(ValueError, match="power 65000 W at t = 5 s is above the 4000 W bound"):
+        read_fit(path)
+
+
+def test_damaged_fit_far_in_the_future_at_the_end(tmp_path):
+    # The last record jumps 2^24 s (194 days) ahead: in a damaged file it is corrupt.
+    path = _damaged(tmp_path, _ten(**{"9": (T0_FIT + 9 + 2**24, 109)}))
+    with pytest.warns(RuntimeWarning, match=r"record 10 of the 10 .*kept the 9 records before it"):
+        assert read_fit(path).duration_s == 8
+
+
+def test_damaged_fit_without_a_good_prefix(tmp_path):
+    path = _damaged(tmp_path, _ten(**{"1": (T0_FIT - 1000, 101)}))
+    with pytest.raises(
+        ValueError,
+        match=re.escape(f"{path}: CRC check failed (FitCRCError: ")
+        + r".*"
+        + re.escape("and record 2 of the 10 with power is corrupt (its timestamp is 1000 s ")
+        + r".*fewer than 2 records before it$",
+    ) as excinfo:
+        read_fit(path)
+    _one_line_error(excinfo)
+
+
+def _check_corrupt_read(path, intact):
+    """A corrupted copy of ``intact``'s file reads to a prefix with a warning, or fails in
+    one line that names the file and is not about time going backwards."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            profile = read_fit(path)
+        except ValueError as exc:
+            message = str(exc)
+            assert "\n" not in message and message.startswith(str(path))
+            assert "timestamps go backwards" not in message
+            return "refused"
+    messages = [str(w.message) for w in caught if "gap" not in str(w.message)]
+    damage = [m for m in messages if re.match(re.escape(f"{path}: ") + r"(CRC|file|decoding)", m)]
+    assert len(damage) == 1, messages  # a changed byte always fails the CRC
+    cut = re.search(r"kept the (\d+) records before it \(\d+ s\) and dropped (\d+)$", damage[0])
+    if cut is None:
+        return "read"
+    kept = int(cut.group(1))
+    assert profile.time_s.size == kept
+    np.testing.assert_array_equal(profile.time_s, intact.time_s[:kept])
+    np.testing.assert_array_equal(profile.power_w, intact.power_w[:kept])
+    return "cut"
+
+
+def test_every_single_byte_corruption_of_a_small_file(tmp_path):
+    records = [(T0_FIT + i, 200 + 3 * i, 90) for i in range(30)]
+    good = _fit_bytes(records)
+    intact = read_fit(_fit_file(tmp_path, records, "good.fit"))
+    path = tmp_path / "bad.fit"
+    outcomes = []
+    for offset in range(len(good)):
+        for mask in (0x01, 0xFF):
+            data = bytearray(good)
+            data[offset] ^= mask
+            path.write_bytes(bytes(data))
+            outcomes.append(_check_corrupt_read(path, intact))
+    # Timestamp and power bytes are most of the file: many corruptions keep a prefix.
+    assert outcomes.count("cut") > len(outcomes) // 4
+
+
+def test_single_byte_corruptions_of_a_real_file(tmp_path, indoor):
+    # Every fifth of 70 evenly spaced offsets; before prefixes were kept, 3 of these 14
+    # files were refused whole with "record timestamps go backwards".
+    good = (FIT_DIR / "indoor-trainer-power.fit").read_bytes()
+    path = tmp_path / "bad.fit"
+    outcomes = []
+    for k in range(0, 70, 5):
+        data = bytearray(good)
+        data[12 + k * (len(good) - 14) // 70] ^= 0xFF
+        path.write_bytes(bytes(data))
+        outcomes.append(_check_corrupt_read(path, indoor))
+    assert outcomes.count("refused") <= 1  # offset 12 is in the header, under its CRC
+    assert outcomes.count("cut") >= 3

@@ -361,7 +361,7 @@ def test_cli_power_file(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "simulation" in out and "does not change a replayed power profile" in out
     # Bad input raises for cli.main to print in one line with exit status 2.
-    with pytest.raises(OSError):
+    with pytest.raises(ValueError, match=r"missing\.csv: no such file"):
         cmd_sensitivity(_parse("--power", str(tmp_path / "missing.csv")))
     with pytest.raises(ValueError, match="unknown"):
         cmd_sensitivity(_parse("--set", "rider.nonsense=1"))
