@@ -332,6 +332,7 @@ def _blame(error: ValueError, data, overrides: list[str], where: str, base_dir: 
 
 
 def _warn_dropped_cda(data, overrides: list[str], where: str) -> None:
+    """Warn if an eq. 15 override replaced the file's ``rider.cda_m2``."""
     rider = data.get("rider")
     if not isinstance(rider, dict) or "cda_m2" not in rider:
         return
