@@ -244,16 +244,15 @@ def test_even_pacing_after_the_start_is_slower(default_result):
 
 def test_track_without_a_home_straight_is_named():
     # A lap exactly as long as its bends and transitions: straights of 0 m, no room for the
-    # time-domain start phase. The message names the track's geometry, not an option.
+    # time-domain start phase. The velodrome itself is refused, and the message names the
+    # track's geometry, not an option of the optimiser.
     v = Velodrome()
     lap = v.lap_length_m - 2 * v.straight_length_m
-    problem = dataclasses.replace(Problem(), velodrome=Velodrome(lap_length_m=lap))
-    assert problem.velodrome.straight_length_m == 0.0
-    with pytest.raises(ValueError, match="no home straight") as info:
-        PacingOptimizer(problem)
+    with pytest.raises(ValueError, match=r"the straights are 0\.00 m long") as info:
+        Velodrome(lap_length_m=lap)
     message = str(info.value)
     assert "collocation" not in message and "\n" not in message
-    assert f"a lap of {lap:g} m" in message and "straights of 0.00 m" in message
+    assert f"lap_length_m = {lap:.2f} m" in message and "bend_radius_m" in message
 
 
 @pytest.mark.parametrize(
