@@ -1,0 +1,164 @@
+"""What the power-file readers share: physical bounds, gaps and sampling, file access.
+
+A private module of :mod:`pacing.io`: its names are public to the readers, not to users.
+"""
+
+from __future__ import annotations
+
+import numbers
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pacing.profile import (
+    SUSTAINED_WINDOW_S,
+    PowerProfile,
+    highest_mean_power,
+)
+
+GAP_MIN_S = 5.0
+"""Shortest interval between samples reported as a gap [s]."""
+
+GAP_MEDIAN_FACTOR = 5.0
+"""An interval longer than this multiple of the median interval (and than GAP_MIN_S) is a
+gap."""
+
+_IRREGULAR_TOLERANCE = 0.01
+"""Intervals spread by more than this fraction of the median count as irregular sampling."""
+
+_MAX_LISTED_GAPS = 10
+
+
+FIT_MAGIC = b".FIT"
+"""Bytes 8-11 of every FIT file."""
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Physical bounds on the power of a file [W] (see :func:`read_power_file`)."""
+
+    max_power_w: float
+    max_sustained_power_w: float
+
+
+def power_bounds(function: str, max_power_w, max_sustained_power_w) -> Bounds:
+    """Check the bounds given to a reader; TypeError or ValueError naming the argument."""
+    for name, value in (
+        ("max_power_w", max_power_w),
+        ("max_sustained_power_w", max_sustained_power_w),
+    ):
+        if not isinstance(value, numbers.Real) or isinstance(value, bool):
+            raise TypeError(
+                f"{function}: {name} must be a number [W], got {type(value).__name__} {value!r}"
+            )
+        if not value > 0:
+            raise ValueError(
+                f"{function}: {name} must be > 0 W (math.inf turns the bound off), got {value!r}"
+            )
+    return Bounds(float(max_power_w), float(max_sustained_power_w))
+
+
+def check_power(path, time_s, power_w, bounds: Bounds, lines=None) -> None:
+    """Refuse negative power and power above the bounds, naming the time (and line)."""
+
+    def place(i):
+        return f"t = {time_s[i]:g} s" + ("" if lines is None else f" (line {lines[i]})")
+
+    bad = np.flatnonzero(power_w < 0)
+    if bad.size:
+        raise ValueError(f"{path}: negative power {power_w[bad[0]]:g} W at {place(bad[0])}")
+    bad = np.flatnonzero(power_w > bounds.max_power_w)
+    if bad.size:
+        raise ValueError(
+            f"{path}: power {power_w[bad[0]]:g} W at {place(bad[0])} is above the "
+            f"{bounds.max_power_w:g} W bound on any sample; if the file is right, read it with "
+            f"a higher max_power_w (read_power_file(path, max_power_w=...))"
+        )
+    mean, start = highest_mean_power(time_s, power_w, SUSTAINED_WINDOW_S)
+    if mean > bounds.max_sustained_power_w:
+        first = int(np.searchsorted(time_s, start))
+        raise ValueError(
+            f"{path}: mean power {mean:.0f} W over the {SUSTAINED_WINDOW_S:g} s from "
+            f"{place(first) if time_s[first] == start else f't = {start:g} s'} is above the "
+            f"{bounds.max_sustained_power_w:g} W sustained bound; if the file is right, read it "
+            f"with a higher max_sustained_power_w (read_power_file(path, "
+            f"max_sustained_power_w=...))"
+        )
+
+
+def finish_profile(path, time_s, power_w, notes, bounds: Bounds, channels=None, lines=None):
+    """Shift to t = 0, check the power, analyse the sampling, build the profile.
+
+    Returns the profile and its warnings. ``lines`` are the samples' line numbers, for
+    messages.
+    """
+    time_s = np.asarray(time_s, dtype=float)
+    power_w = np.asarray(power_w, dtype=float)
+    if time_s[0] != 0:
+        notes.append(f"time shifted by {-time_s[0]:g} s so that the first sample is t = 0")
+        time_s = time_s - time_s[0]
+    check_power(path, time_s, power_w, bounds, lines)
+    step = np.diff(time_s)
+    median = float(np.median(step))
+    threshold = max(GAP_MIN_S, GAP_MEDIAN_FACTOR * median)
+    found = []
+    if step.max() - step.min() > _IRREGULAR_TOLERANCE * median:
+        notes.append(
+            f"irregular sampling: median interval {median:.3g} s, min {step.min():.3g} s, "
+            f"max {step.max():.3g} s"
+        )
+    else:
+        notes.append(f"regular sampling every {median:.3g} s")
+    gaps = np.flatnonzero(step > threshold)
+    if gaps.size:
+        total = float(step[gaps].sum())
+        longest = gaps[np.argmax(step[gaps])]
+        notes.append(
+            f"{gaps.size} gap(s) longer than {threshold:g} s, {total:g} s in all; power is "
+            f"interpolated linearly across them"
+        )
+        for i in gaps[:_MAX_LISTED_GAPS]:
+            notes.append(f"gap of {step[i]:g} s from t = {time_s[i]:g} s to {time_s[i + 1]:g} s")
+        if gaps.size > _MAX_LISTED_GAPS:
+            notes.append(f"... and {gaps.size - _MAX_LISTED_GAPS} more gaps")
+        found.append(
+            f"{path}: {gaps.size} gap(s) longer than {threshold:g} s in the power samples "
+            f"({total:g} s in all, longest {step[longest]:g} s at t = {time_s[longest]:g} s); "
+            f"power is interpolated linearly across them"
+        )
+    profile = PowerProfile(time_s, power_w, str(path), tuple(notes), **(channels or {}))
+    return profile, found
+
+
+def warn_all(messages):
+    for message in messages:
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+
+def as_path(function: str, path) -> Path:
+    """``path`` as a Path; TypeError saying what was expected otherwise."""
+    if not isinstance(path, str | os.PathLike):
+        raise TypeError(
+            f"{function}: path must be a str or os.PathLike naming a FIT or CSV power file, "
+            f"got {type(path).__name__} {path!r}"
+        )
+    return Path(path)
+
+
+def read_bytes(path: Path) -> bytes:
+    """The file's bytes; a ValueError naming it if it cannot be read."""
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path} is a directory, not a power file") from None
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+
+
+# --------------------------------------------------------------------------------------------
+# CSV
