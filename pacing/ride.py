@@ -34,6 +34,7 @@ __all__ = [
     "Ride",
     "SlipInterval",
     "Split",
+    "UnfinishedRide",
     "WPrimeMinimum",
     "check_series",
     "clock",
@@ -294,6 +295,39 @@ def reached_text(reached_m: float, distance_m: float, decimals: int = 1) -> str:
         text = f"{reached_m:,.{decimals}f}"
     total = f"{distance_m:,.0f}" if float(distance_m).is_integer() else f"{distance_m:,}"
     return f"{text} m of {total} m"
+
+
+class UnfinishedRide(RuntimeError):
+    """A ride that ends before the finish, where a finish time is needed.
+
+    Not bad input (the profile and the problem may both be valid, the rider just does not get
+    there): the ``pacing`` command exits 1 for it, as for a solve that fails.
+
+    Parameters
+    ----------
+    distance_reached_m : float
+        How far the ride got [m].
+    distance_m : float
+        The event's distance [m].
+    consequence : str, optional
+        What cannot be had without the finish, or what to do about it; shown in parentheses.
+
+    Examples
+    --------
+    >>> str(UnfinishedRide(517.64, 4000.0, "no finish time to differentiate"))
+    'the ride ends after 517.6 m of 4,000 m (no finish time to differentiate)'
+    """
+
+    def __init__(self, distance_reached_m: float, distance_m: float, consequence: str = ""):
+        self.distance_reached_m = float(distance_reached_m)
+        self.distance_m = float(distance_m)
+        self.consequence = consequence
+        text = f"the ride ends after {reached_text(self.distance_reached_m, self.distance_m)}"
+        super().__init__(f"{text} ({consequence})" if consequence else text)
+
+    def __reduce__(self):
+        """Pickle by the constructor's arguments (``args`` holds only the message)."""
+        return type(self), (self.distance_reached_m, self.distance_m, self.consequence)
 
 
 # --------------------------------------------------------------------------------------------

@@ -65,7 +65,7 @@ from pacing.model import PARAMETER_NAMES, parameter_vector
 from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Problem
 from pacing.profile import PowerProfile, power_source
-from pacing.ride import reached_text
+from pacing.ride import UnfinishedRide
 from pacing.sensitivity_report import (
     NO_EFFECT_ON_REPLAY,
     QUANTITIES,
@@ -206,7 +206,7 @@ def _rollout_states(problem: Problem, power_at, dt: float, pv: np.ndarray) -> np
     x0 = [0.0, problem.event.start_speed_mps]
     grid, _ = roll_out(x0, power_at, pv, dt, distance_m=distance, stop_s=time_limit_s(distance))
     if grid.s[-1] < distance:
-        raise ValueError(f"the ride does not reach {distance:g} m; no finish to differentiate")
+        raise UnfinishedRide(grid.s[-1], distance, "no finish time to differentiate")
     return np.vstack([grid.s, grid.v])
 
 
@@ -329,8 +329,9 @@ def simulation_sensitivities(
     Raises
     ------
     ValueError
-        If ``power`` is not a PowerProfile, ``dt`` is out of range, or the ride does not
-        reach the finish (simulate's warning says where it ended).
+        If ``power`` is not a PowerProfile or ``dt`` is out of range.
+    pacing.ride.UnfinishedRide
+        If the ride does not reach the finish (simulate's warning says where it ended).
 
     Warns
     -----
@@ -342,9 +343,8 @@ def simulation_sensitivities(
     power_at = power_source(problem, power, continue_with_generic).power_at
     result = simulate(problem, power, dt=dt, continue_with_generic=continue_with_generic)
     if not result.finished:
-        raise ValueError(
-            f"the ride ends after {reached_text(result.distance_reached_m, result.distance_m)}: "
-            f"no finish time to differentiate"
+        raise UnfinishedRide(
+            result.distance_reached_m, result.distance_m, "no finish time to differentiate"
         )
     _warn_if_on_limit(result)
     started = time.perf_counter()

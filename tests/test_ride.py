@@ -83,3 +83,20 @@ def test_to_dict_and_dataframe():
     pandas = pytest.importorskip("pandas", reason="pandas is an optional extra")
     frame = ride.to_dataframe()
     assert isinstance(frame, pandas.DataFrame) and frame.shape == (641, len(SERIES_NAMES))
+
+
+def test_unfinished_ride_says_how_far_and_is_no_bad_input():
+    import pickle
+
+    from pacing.ride import UnfinishedRide
+
+    error = UnfinishedRide(3999.96, 4000.0, "no finish time to differentiate")
+    assert isinstance(error, RuntimeError) and not isinstance(error, ValueError)
+    assert (error.distance_reached_m, error.distance_m) == (3999.96, 4000.0)
+    # never rounded up to the distance (reached_text)
+    assert (
+        str(error) == "the ride ends after 3,999.96 m of 4,000 m (no finish time to differentiate)"
+    )
+    assert str(UnfinishedRide(517.64, 4000.0)) == "the ride ends after 517.6 m of 4,000 m"
+    copy = pickle.loads(pickle.dumps(error))
+    assert str(copy) == str(error) and copy.consequence == error.consequence

@@ -222,12 +222,29 @@ def test_states_from_the_simulation_and_a_fresh_rollout_agree():
 
 
 def test_profile_that_does_not_finish_raises():
+    from pacing.ride import UnfinishedRide
+    from pacing.sensitivity import _simulation_gradient
+
     short = PowerProfile.from_points([0.0, 60.0], [600.0, 600.0], source="short")
     with (
         pytest.warns(RuntimeWarning, match="power profile ends"),
-        pytest.raises(ValueError, match="no finish time to differentiate"),
+        pytest.raises(
+            UnfinishedRide, match=r"4,000 m \(no finish time to differentiate\)"
+        ) as caught,
     ):
         simulation_sensitivities(Problem(), short)
+    with pytest.warns(RuntimeWarning, match="power profile ends"):
+        replay = simulate(Problem(), short, dt=DT)
+    assert caught.value.distance_reached_m == replay.distance_reached_m < 4000.0
+    assert caught.value.distance_m == 4000.0
+
+    # the gradient's own rollout: 600 W for 60 s, then coasting until the time limit
+    def stops(t):
+        return np.where(np.asarray(t) <= 60.0, 600.0, 0.0)
+
+    with pytest.raises(UnfinishedRide, match="no finish time to differentiate") as fresh:
+        _simulation_gradient(Problem(), stops, DT, None)
+    assert replay.distance_reached_m < fresh.value.distance_reached_m < 4000.0
     with pytest.raises(ValueError, match="PowerProfile"):
         simulation_sensitivities(Problem(), [1, 2, 3])
 
