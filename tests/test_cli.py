@@ -290,6 +290,41 @@ def test_unfinished_ride_exits_1_in_every_command(capsys, tmp_path):
         assert err.splitlines()[-1].startswith("pacing: error: the ride ends after 517"), err
 
 
+def test_sensitivity_of_an_unfinished_file_simulates_it_once(capsys, tmp_path, monkeypatch):
+    import pacing.sensitivity
+
+    calls = []
+    real = pacing.sensitivity.simulate
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs.get("dt"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pacing.sensitivity, "simulate", counted)
+    path = tmp_path / "short.csv"
+    path.write_text("time_s,power_w\n0,900\n20,600\n40,600\n")
+    status, out, err = run(capsys, "sensitivity", "--power", str(path))
+    assert status == 1 and out == "" and len(calls) == 1, (calls, err)
+    assert err.splitlines()[-1].startswith("pacing: error: the ride ends after 517")
+    assert err.splitlines()[-1].endswith(
+        "(no finish time to differentiate; --continue-generic rides on)"
+    )
+
+
+def test_unfinished_ride_is_one_line_and_no_traceback(capsys, monkeypatch):
+    from pacing.cli import track
+    from pacing.ride import UnfinishedRide
+
+    def unfinished(args):
+        raise UnfinishedRide(3999.96, 4000.0, "why")
+
+    monkeypatch.setattr(track, "run", unfinished)
+    monkeypatch.setenv("PACING_TRACEBACK", "1")  # an outcome, not an error of the program
+    status, out, err = run(capsys, "track")
+    assert (status, out) == (1, "")
+    assert err == "pacing: error: the ride ends after 3,999.96 m of 4,000 m (why)\n"
+
+
 # --------------------------------------------------------------------------------------------
 # Output paths
 

@@ -8,9 +8,10 @@ into an exit status (see :mod:`pacing.cli._boundary`):
   stderr; 130 interrupted (``pacing: interrupted``); 141 the reader of stdout went away;
 - an unexpected exception (a bug) exits 1 with one ``pacing: internal error: ...`` line.
 
-This module and the sub-command modules import only the standard library at their top level:
-numpy, CasADi and matplotlib load inside ``run``, inside the boundary, so that a Ctrl-C while
-they load is reported like any other.
+The exit statuses, the errors and the options the sub-commands share are in
+:mod:`pacing.cli._common`. This module and the sub-command modules import only the standard
+library at their top level: numpy, CasADi and matplotlib load inside ``run``, inside the
+boundary, so that a Ctrl-C while they load is reported like any other.
 """
 
 from __future__ import annotations
@@ -20,18 +21,7 @@ import warnings
 from pacing import __version__
 from pacing.cli import compare, optimize, report, sensitivity, simulate, track
 from pacing.cli._boundary import outcome, say
-from pacing.cli._common import (
-    EXIT_BAD_INPUT,
-    EXIT_BROKEN_PIPE,
-    EXIT_FAILED,
-    EXIT_INTERRUPTED,
-    EXIT_OK,
-    ArgumentParser,
-    CommandError,
-    add_problem_options,
-    clock,
-    one_line,
-)
+from pacing.cli._common import EXIT_BAD_INPUT, EXIT_OK, ArgumentParser, CommandError, one_line
 from pacing.cli._paths import check_paths
 
 COMMANDS = (track, simulate, optimize, sensitivity, report, compare)
@@ -96,15 +86,4 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
-__all__ = [
-    "EXIT_BAD_INPUT",
-    "EXIT_BROKEN_PIPE",
-    "EXIT_FAILED",
-    "EXIT_INTERRUPTED",
-    "EXIT_OK",
-    "CommandError",
-    "add_problem_options",
-    "build_parser",
-    "clock",
-    "main",
-]
+__all__ = ["COMMANDS", "build_parser", "main"]

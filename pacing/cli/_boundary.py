@@ -10,6 +10,7 @@ exception                   status  on stderr
 BrokenPipeError             141     nothing (the reader of stdout went away, as in ``| head``)
 KeyboardInterrupt           130     ``pacing: interrupted``
 CommandError                its own ``pacing: error: <message>``
+pacing.ride.UnfinishedRide  1       ``pacing: error: the ride ends after ... (<consequence>)``
 MemoryError                 1       ``pacing: error: out of memory ...``
 RecursionError              2       ``pacing: error: input nested too deeply ...``
 csv.Error                   2       ``pacing: error: CSV file not readable: <message>``
@@ -20,6 +21,10 @@ any other Exception (a bug) 1       ``pacing: internal error: <Class>: <message>
 
 Messages are folded to one line. With ``PACING_TRACEBACK=1`` in the environment the traceback
 of a bad-input or internal error is printed first, for debugging.
+
+A class of the core is named by its dotted path and looked up in :data:`sys.modules` when an
+exception comes: importing it here would load numpy with ``import pacing.cli``, and if its
+module was never loaded, nothing raised it.
 """
 
 from __future__ import annotations
@@ -92,6 +97,10 @@ def _command_error(exc: BaseException) -> tuple[int, str | None]:
     return exc.status, f"pacing: error: {_message(exc)}"
 
 
+def _unfinished_ride(exc: BaseException) -> tuple[int, str | None]:
+    return EXIT_FAILED, f"pacing: error: {_message(exc)}"
+
+
 def _out_of_memory(exc: BaseException) -> tuple[int, str | None]:
     return EXIT_FAILED, "pacing: error: out of memory (a smaller problem or step may fit)"
 
@@ -116,10 +125,14 @@ def _internal(exc: BaseException) -> tuple[int, str | None]:
     )
 
 
-HANDLERS: tuple[tuple[type[BaseException] | tuple[type[BaseException], ...], Callable], ...] = (
+Classes = type[BaseException] | tuple[type[BaseException], ...] | str
+"""What a handler takes: a class, a tuple of them, or a core class's dotted path."""
+
+HANDLERS: tuple[tuple[Classes, Callable], ...] = (
     (BrokenPipeError, _broken_pipe),
     (KeyboardInterrupt, _interrupted),
     (CommandError, _command_error),
+    ("pacing.ride.UnfinishedRide", _unfinished_ride),
     (MemoryError, _out_of_memory),
     (RecursionError, _too_deep),
     (csv.Error, _csv_error),
@@ -128,7 +141,16 @@ HANDLERS: tuple[tuple[type[BaseException] | tuple[type[BaseException], ...], Cal
 )
 """One handler per exception class, in the order they are tried."""
 
-_QUIET = (BrokenPipeError, KeyboardInterrupt, CommandError)
+_QUIET = (_broken_pipe, _interrupted, _command_error, _unfinished_ride)
+"""Handlers of outcomes that are no error of the program: no traceback for them."""
+
+
+def _loaded(classes: Classes) -> type[BaseException] | tuple[type[BaseException], ...]:
+    """``classes``, a dotted path resolved if its module is loaded (else no class at all)."""
+    if not isinstance(classes, str):
+        return classes
+    module, _, name = classes.rpartition(".")
+    return getattr(sys.modules.get(module), name, ())
 
 
 def outcome(exc: BaseException) -> tuple[int, str | None]:
@@ -139,9 +161,9 @@ def outcome(exc: BaseException) -> tuple[int, str | None]:
     exc : BaseException
         What the sub-command raised (KeyboardInterrupt or an Exception).
     """
-    if os.environ.get(TRACEBACK_VARIABLE) == "1" and not isinstance(exc, _QUIET):
-        traceback.print_exception(exc, file=sys.stderr)
     for classes, handler in HANDLERS:
-        if isinstance(exc, classes):
+        if isinstance(exc, _loaded(classes)):
+            if os.environ.get(TRACEBACK_VARIABLE) == "1" and handler not in _QUIET:
+                traceback.print_exception(exc, file=sys.stderr)
             return handler(exc)
     raise exc  # SystemExit and GeneratorExit are not errors of the command

@@ -18,11 +18,16 @@ __all__ = [
     "EXIT_OK",
     "ArgumentParser",
     "CommandError",
+    "add_output_options",
+    "add_power_options",
     "add_problem_options",
     "clock",
+    "figure_writer",
     "one_line",
+    "print_finish",
     "print_problem_header",
     "unfinished_ride",
+    "write_outputs",
 ]
 
 EXIT_OK = 0
@@ -69,23 +74,23 @@ def clock(seconds: float | None, decimals: int = 3) -> str:
     return io_clock(seconds, decimals)
 
 
-def unfinished_ride(result, hint: str) -> CommandError:
-    """The error (exit status 1) of a replay that ended before the finish.
+def unfinished_ride(result, hint: str):
+    """The error of a ride that ended before the finish (the boundary exits 1 for it).
 
     Parameters
     ----------
-    result : SimulationResult
-        The unfinished replay: ``distance_reached_m`` and ``distance_m`` [m].
+    result : SimulationResult or UnfinishedRide
+        The unfinished ride: ``distance_reached_m`` and ``distance_m`` [m].
     hint : str
         What to do about it, shown in parentheses.
-    """
-    from pacing.ride import reached_text
 
-    return CommandError(
-        f"the ride ends after {reached_text(result.distance_reached_m, result.distance_m)} "
-        f"({hint})",
-        EXIT_FAILED,
-    )
+    Returns
+    -------
+    pacing.ride.UnfinishedRide
+    """
+    from pacing.ride import UnfinishedRide
+
+    return UnfinishedRide(result.distance_reached_m, result.distance_m, hint)
 
 
 def add_problem_options(parser: argparse.ArgumentParser) -> None:
@@ -103,6 +108,68 @@ def add_problem_options(parser: argparse.ArgumentParser) -> None:
         default=[],
         help="override one problem value, e.g. --set rider.cda_m2=0.19 (repeatable)",
     )
+
+
+def add_power_options(parser: argparse.ArgumentParser, power_help: str) -> None:
+    """Add ``--power FILE`` (``power_help`` says what it does here) and ``--continue-generic``."""
+    parser.add_argument("--power", metavar="FILE", help=power_help)
+    parser.add_argument(
+        "--continue-generic",
+        action="store_true",
+        help="with --power: if the file ends early, ride on with the generic profile",
+    )
+
+
+OUTPUT_METAVARS = {"json": "OUT", "csv": "OUT", "plot": "OUT.png"}
+"""The output options a sub-command may take (see :mod:`pacing.cli._paths`), by destination."""
+
+
+def add_output_options(parser: argparse.ArgumentParser, **helps: str) -> None:
+    """Add the output options named (``json=``, ``csv=``, ``plot=``), each with its help."""
+    for dest, text in helps.items():
+        parser.add_argument(f"--{dest}", metavar=OUTPUT_METAVARS[dest], help=text)
+
+
+def write_outputs(args: argparse.Namespace, **writers) -> None:
+    """Write each output asked for and print ``wrote PATH`` for it.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments; an output is asked for when its destination holds a path.
+    **writers : callable or None
+        By destination (``json``, ``csv``, ``plot``): a function of the path that writes the
+        file and returns the path written. None writes nothing.
+    """
+    for dest, write in writers.items():
+        path = getattr(args, dest, None)
+        if path and write is not None:
+            print(f"  wrote {write(path)}")
+
+
+def figure_writer(figure: str, *inputs):
+    """A writer for :func:`write_outputs` that draws ``pacing.plots.<figure>(*inputs)``.
+
+    matplotlib loads only when the figure is drawn.
+    """
+
+    def write(path):
+        from pacing import plots
+
+        return plots.save(getattr(plots, figure)(*inputs), path)
+
+    return write
+
+
+def print_finish(ride) -> None:
+    """Print the finish time, or how far the ride got and when (a :class:`pacing.ride.Ride`)."""
+    if ride.finished:
+        print(f"  finish {clock(ride.finish_time_s)} ({ride.finish_time_s:.3f} s)")
+    else:
+        print(
+            f"  not finished: {ride.distance_reached_m:,.1f} m of {ride.distance_m:,.0f} m "
+            f"at {ride.time_reached_s:.1f} s"
+        )
 
 
 def print_problem_header(problem) -> None:

@@ -6,7 +6,13 @@ import json
 import math
 import numbers
 
-from pacing.cli._common import CommandError
+from pacing.cli._common import (
+    CommandError,
+    add_output_options,
+    clock,
+    figure_writer,
+    write_outputs,
+)
 
 
 def _row(cells, widths) -> str:
@@ -52,8 +58,7 @@ def _print_changes(changes) -> None:
 
 def run(args) -> int:
     """Optimise two scenarios and print the difference in finish and lap times."""
-    from pacing.cli._common import clock
-    from pacing.comparison import compare, first_order_difference
+    from pacing.comparison import compare
     from pacing.io.scenarios import load_scenarios
 
     base, other, base_label, other_label = load_scenarios(args.base, args.other, args.overrides)
@@ -61,6 +66,21 @@ def run(args) -> int:
     print(f"Compare  base: {result.base_label}")
     print(f"        other: {result.other_label}")
     _print_changes(result.changes)
+    _print_solves(result)
+    print()
+    if result.same_laps():
+        _print_laps(result)
+        print()
+    _print_finish(result)
+    estimate = _first_order(result) if args.first_order else None
+    _print_notes(result)
+    _write_outputs(args, result, estimate)
+    _check_success(result)
+    return 0
+
+
+def _print_solves(result) -> None:
+    """How the two scenarios were solved, and the iterations and time it took."""
     how = (
         "one optimiser, the other warm-started from the base"
         if result.shared_optimizer
@@ -70,28 +90,29 @@ def run(args) -> int:
         f"  solved with {how}: {result.base.solver.iterations} and "
         f"{result.other.solver.iterations} iterations, {result.wall_s:.1f} s in all"
     )
-    print()
-    if result.same_laps():
-        widths = (5, 10, 10, 10, 9, 12, 12, 9)
-        print(_row(("lap", "distance", "base", "other", "diff", "base", "other", "diff"), widths))
-        print(_row(("", "[m]", "lap [s]", "lap [s]", "[s]", "cum.", "cum.", "[s]"), widths))
-        for row in result.lap_rows():
-            print(
-                _row(
-                    (
-                        row["lap"],
-                        f"{row['distance_m']:.0f}",
-                        f"{row['base_lap_s']:.3f}",
-                        f"{row['other_lap_s']:.3f}",
-                        f"{row['difference_s']:+.3f}",
-                        clock(row["base_cumulative_s"], 2),
-                        clock(row["other_cumulative_s"], 2),
-                        f"{row['cumulative_difference_s']:+.3f}",
-                    ),
-                    widths,
-                )
-            )
-        print()
+
+
+def _print_laps(result) -> None:
+    """Lap and cumulative times of both scenarios side by side, with their differences."""
+    widths = (5, 10, 10, 10, 9, 12, 12, 9)
+    print(_row(("lap", "distance", "base", "other", "diff", "base", "other", "diff"), widths))
+    print(_row(("", "[m]", "lap [s]", "lap [s]", "[s]", "cum.", "cum.", "[s]"), widths))
+    for row in result.lap_rows():
+        cells = (
+            row["lap"],
+            f"{row['distance_m']:.0f}",
+            f"{row['base_lap_s']:.3f}",
+            f"{row['other_lap_s']:.3f}",
+            f"{row['difference_s']:+.3f}",
+            clock(row["base_cumulative_s"], 2),
+            clock(row["other_cumulative_s"], 2),
+            f"{row['cumulative_difference_s']:+.3f}",
+        )
+        print(_row(cells, widths))
+
+
+def _print_finish(result) -> None:
+    """Both finish times and the difference, in seconds and per cent of the base's."""
     diff = result.finish_difference_s
     print(
         f"  finish: base {clock(result.base.finish_time_s)}, other "
@@ -99,42 +120,63 @@ def run(args) -> int:
         f"({'faster' if diff < 0 else 'slower' if diff > 0 else 'the same'}, "
         f"{100 * diff / result.base.finish_time_s:+.2f} %)"
     )
-    estimate = None
-    if args.first_order:
-        try:
-            estimate = first_order_difference(result)
-        except ValueError as exc:
-            print(f"  first-order estimate: not available ({exc})")
-        else:
-            terms = ", ".join(
-                f"dT/d({key}) = {d:+.4g} s per unit" for key, (d, _, _) in estimate["terms"].items()
-            )
-            print(
-                f"  first-order estimate from the base's gradient: "
-                f"{estimate['estimate_s']:+.3f} s ({terms})"
-            )
+
+
+def _first_order(result) -> dict | None:
+    """Print the first-order estimate of the difference and return it (None: not available)."""
+    from pacing.comparison import first_order_difference
+
+    try:
+        estimate = first_order_difference(result)
+    except ValueError as exc:
+        print(f"  first-order estimate: not available ({exc})")
+        return None
+    terms = ", ".join(
+        f"dT/d({key}) = {d:+.4g} s per unit" for key, (d, _, _) in estimate["terms"].items()
+    )
+    print(
+        f"  first-order estimate from the base's gradient: "
+        f"{estimate['estimate_s']:+.3f} s ({terms})"
+    )
+    return estimate
+
+
+def _print_notes(result) -> None:
+    """The comparison's notes, then each scenario's warnings."""
     for note in result.notes:
         print(f"  note: {note}")
     for label, side in (("base", result.base), ("other", result.other)):
         for warning in side.warnings:
             print(f"  warning ({label}): {warning}")
-    if args.json:
-        from pacing.io.results import write_json
 
-        document = result.to_dict()
-        if estimate is not None:
-            document["first_order"] = {
-                "estimate_s": estimate["estimate_s"],
-                "terms": {k: list(v) for k, v in estimate["terms"].items()},
-            }
-        print(f"  wrote {write_json(args.json, document)}")
-    if args.plot:
-        from pacing import plots
 
-        if result.same_laps():
-            print(f"  wrote {plots.save(plots.comparison_figure(result), args.plot)}")
-        else:
-            print("  no plot: the two scenarios have different laps")
+def _document(result, estimate: dict | None) -> dict:
+    """The comparison as JSON-ready data, with the first-order estimate if there is one."""
+    document = result.to_dict()
+    if estimate is not None:
+        document["first_order"] = {
+            "estimate_s": estimate["estimate_s"],
+            "terms": {k: list(v) for k, v in estimate["terms"].items()},
+        }
+    return document
+
+
+def _write_outputs(args, result, estimate: dict | None) -> None:
+    """``--json`` and ``--plot`` (only when both scenarios have the same laps)."""
+    from pacing.io.results import write_json
+
+    same_laps = result.same_laps()
+    write_outputs(
+        args,
+        json=lambda path: write_json(path, _document(result, estimate)),
+        plot=figure_writer("comparison_figure", result) if same_laps else None,
+    )
+    if args.plot and not same_laps:
+        print("  no plot: the two scenarios have different laps")
+
+
+def _check_success(result) -> None:
+    """Raise CommandError (exit 1) if a solve failed or the difference is not a number."""
     if not result.success:
         failed = [
             f"{label}: {side.solver.status}"
@@ -142,9 +184,8 @@ def run(args) -> int:
             if not side.success
         ]
         raise CommandError("optimisation failed (" + "; ".join(failed) + ")")
-    if not math.isfinite(diff):
+    if not math.isfinite(result.finish_difference_s):
         raise CommandError("the finish-time difference is not a number")
-    return 0
 
 
 def register(sub) -> None:
@@ -170,6 +211,9 @@ def register(sub) -> None:
         action="store_true",
         help="also estimate the difference from the base's gradient (finite differences)",
     )
-    p.add_argument("--json", metavar="OUT", help="write the comparison as JSON")
-    p.add_argument("--plot", metavar="OUT.png", help="draw lap times and the gap lap by lap")
+    add_output_options(
+        p,
+        json="write the comparison as JSON",
+        plot="draw lap times and the gap lap by lap",
+    )
     p.set_defaults(func=run)

@@ -5,27 +5,53 @@ from __future__ import annotations
 import math
 import warnings
 
-from pacing.cli._common import CommandError, add_problem_options, clock, print_problem_header
+from pacing.cli._common import (
+    CommandError,
+    add_output_options,
+    add_problem_options,
+    clock,
+    figure_writer,
+    print_problem_header,
+    write_outputs,
+)
 
 
 def run(args) -> int:
     """Find the fastest pacing for a problem and print the plan a coach can ride to."""
     from pacing.io.problems import load_problem
-    from pacing.io.results import write_json, write_series_csv
-    from pacing.optimization import SERIES_KEYS, Collocation, IpoptSettings, PacingOptimizer
 
     problem = load_problem(args.problem, args.overrides)
+    result = _solve(args, problem)
+    print_problem_header(problem)
+    _print_laps(result)
+    _print_summary(result)
+    _write_outputs(args, problem, result)
+    if not result.success:
+        sol = result.solver
+        raise CommandError(
+            f"optimisation failed: IPOPT says {sol.status} after {sol.iterations} iterations"
+            + (" (last iterate written to the JSON file)" if args.json else "")
+        )
+    return 0
+
+
+def _solve(args, problem):
+    """The optimal pacing, with the mesh and IPOPT settings the arguments give."""
+    from pacing.optimization import Collocation, IpoptSettings, PacingOptimizer
+
     settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}
     method = Collocation(**{k: v for k, v in settings.items() if v is not None})
     ipopt = IpoptSettings(
         **({} if args.max_iterations is None else {"max_iterations": args.max_iterations})
     )
     with warnings.catch_warnings():
-        # A failed solve is reported below as the command's error, not twice.
+        # A failed solve is reported as the command's error, not twice.
         warnings.filterwarnings("ignore", message="optimisation failed")
-        result = PacingOptimizer(problem, method, solver=ipopt, verbose=args.verbose).solve()
-    print_problem_header(problem)
-    s = result.series
+        return PacingOptimizer(problem, method, solver=ipopt, verbose=args.verbose).solve()
+
+
+def _print_laps(result) -> None:
+    """The lap schedule: half-lap and lap times, cumulative clock, power and speed."""
     print()
     print(
         f"  {'lap':>5}{'distance':>10}{'half lap':>10}{'lap':>9}{'cumulative':>12}"
@@ -39,6 +65,10 @@ def run(args) -> int:
             f"{clock(row['cumulative_s'], 1):>12}{row['mean_power_w']:8.0f}"
             f"{row['mean_speed_kmh']:8.1f}"
         )
+
+
+def _print_summary(result) -> None:
+    """Finish, the start, W' at the line, the solver's work and the warnings."""
     summary = result.summary()
     duration = result.finish_time_s
     print()
@@ -61,20 +91,19 @@ def run(args) -> int:
     )
     for note in result.warnings:
         print(f"  warning: {note}")
-    if args.json:
-        print(f"  wrote {write_json(args.json, result.to_dict())}")
-    if args.csv:
-        print(f"  wrote {write_series_csv(args.csv, {k: s[k] for k in SERIES_KEYS})}")
-    if args.plot:
-        from pacing import plots
 
-        print(f"  wrote {plots.save(plots.ride_figure(result, problem), args.plot)}")
-    if not result.success:
-        raise CommandError(
-            f"optimisation failed: IPOPT says {sol.status} after {sol.iterations} iterations"
-            + (" (last iterate written to the JSON file)" if args.json else "")
-        )
-    return 0
+
+def _write_outputs(args, problem, result) -> None:
+    """``--json`` (the result), ``--csv`` (the optimal trajectory) and ``--plot``."""
+    from pacing.io.results import write_json, write_series_csv
+    from pacing.optimization import SERIES_KEYS
+
+    write_outputs(
+        args,
+        json=lambda path: write_json(path, result.to_dict()),
+        csv=lambda path: write_series_csv(path, {k: result.series[k] for k in SERIES_KEYS}),
+        plot=figure_writer("ride_figure", result, problem),
+    )
 
 
 def register(sub) -> None:
@@ -85,8 +114,11 @@ def register(sub) -> None:
     p.add_argument("--degree", type=int, metavar="D", help="collocation points per interval (3)")
     p.add_argument("--scheme", choices=("radau", "legendre"), help="collocation points (radau)")
     p.add_argument("--max-iterations", type=int, metavar="N", help="IPOPT iteration limit (1000)")
-    p.add_argument("--json", metavar="OUT", help="write the result as JSON")
-    p.add_argument("--csv", metavar="OUT", help="write the optimal trajectory as CSV")
-    p.add_argument("--plot", metavar="OUT.png", help="draw power, speed, lean and W' balance")
+    add_output_options(
+        p,
+        json="write the result as JSON",
+        csv="write the optimal trajectory as CSV",
+        plot="draw power, speed, lean and W' balance",
+    )
     p.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
     p.set_defaults(func=run)

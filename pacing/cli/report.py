@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import math
 
-from pacing.cli._common import CommandError, add_problem_options, unfinished_ride
+from pacing.cli._common import (
+    CommandError,
+    add_power_options,
+    add_problem_options,
+    clock,
+    print_finish,
+    unfinished_ride,
+)
 
 
 def run(args) -> int:
     """Write an HTML report, its figures and the lap schedule into a directory."""
     from pacing.analysis import analyse
-    from pacing.cli._common import clock
     from pacing.io.problems import load_problem
     from pacing.io.splits import read_splits
     from pacing.report import render_analysis, write_report
@@ -34,14 +40,7 @@ def run(args) -> int:
     written = write_report(report, args.out)
     result = report.summary["result"]
     print(f"{report.title}")
-    finish = result.finish_time_s
-    if finish is not None:
-        print(f"  finish {clock(finish)} ({finish:.3f} s)")
-    else:
-        print(
-            f"  not finished: {result.distance_reached_m:,.1f} m of {result.distance_m:,.0f} m "
-            f"at {result.time_reached_s:.1f} s"
-        )
+    print_finish(result)
     agree = report.summary.get("agreement")
     if agree:
         print(
@@ -78,16 +77,11 @@ def register(sub) -> None:
         "simulator. With --power: the replay of that power file.",
     )
     add_problem_options(p)
-    p.add_argument("--power", metavar="FILE", help="power file (FIT or CSV) to replay")
+    add_power_options(p, "power file (FIT or CSV) to replay")
     p.add_argument(
         "--splits",
         metavar="FILE",
         help="ridden split times, CSV with columns distance_m,time_s, to compare with",
-    )
-    p.add_argument(
-        "--continue-generic",
-        action="store_true",
-        help="with --power: if the file ends early, ride on with the generic profile",
     )
     p.add_argument(
         "--sensitivity",

@@ -6,12 +6,21 @@ with it those of the replayed power file.
 
 from __future__ import annotations
 
-from pacing.cli._common import CommandError, add_problem_options, unfinished_ride
+from pacing.cli._common import (
+    CommandError,
+    add_output_options,
+    add_power_options,
+    add_problem_options,
+    figure_writer,
+    unfinished_ride,
+    write_outputs,
+)
 
 
 def run(args) -> int:
     """Print the finish time's sensitivities to every parameter, ranked by effect."""
     from pacing.io.problems import load_problem
+    from pacing.io.results import write_json
     from pacing.sensitivity import optimum_sensitivities
 
     problem = load_problem(args.problem, args.overrides)
@@ -28,36 +37,32 @@ def run(args) -> int:
         print(f"  power: {args.power}")
     print(report.table())
     if args.json:
-        from pacing.io.results import write_json
-
-        print(f"\n  wrote {write_json(args.json, report.to_dict())}")
-    if args.plot:
-        from pacing import plots
-
-        print(f"  wrote {plots.save(plots.sensitivity_figure(report), args.plot)}")
+        print()
+    write_outputs(
+        args,
+        json=lambda path: write_json(path, report.to_dict()),
+        plot=figure_writer("sensitivity_figure", report),
+    )
     return 0
 
 
 def _replay_sensitivities(problem, path: str, continue_generic: bool):
-    """Sensitivities of a power file's replay; a replay that ends early exits 1, as simulate.
-
-    The replay is run first at the sensitivities' own step, so that an unfinished ride is
-    told apart from bad input (the library raises a ValueError for both).
-    """
+    """Sensitivities of a power file's replay; a replay that ends early exits 1, as simulate."""
     from pacing.io.power import read_power_file
+    from pacing.ride import UnfinishedRide
     from pacing.sensitivity import GRADIENT_DT_S, simulation_sensitivities
-    from pacing.simulation import simulate
 
-    power = read_power_file(path)
-    replay = simulate(problem, power, dt=GRADIENT_DT_S, continue_with_generic=continue_generic)
-    if not replay.finished:
-        hint = "no finish time to differentiate" + (
-            "" if continue_generic else "; --continue-generic rides on"
+    try:
+        return simulation_sensitivities(
+            problem,
+            read_power_file(path),
+            dt=GRADIENT_DT_S,
+            continue_with_generic=continue_generic,
         )
-        raise unfinished_ride(replay, hint)
-    return simulation_sensitivities(
-        problem, power, dt=GRADIENT_DT_S, continue_with_generic=continue_generic
-    )
+    except UnfinishedRide as exc:
+        if continue_generic:
+            raise
+        raise unfinished_ride(exc, f"{exc.consequence}; --continue-generic rides on") from None
 
 
 def register(sub) -> None:
@@ -67,16 +72,12 @@ def register(sub) -> None:
         help="seconds per equipment, rider and venue change (re-paced optimum, or a power file)",
     )
     add_problem_options(p)
-    p.add_argument(
-        "--power",
-        metavar="FILE",
-        help="power file (FIT or CSV) to replay; default: the optimum, re-paced for each change",
+    add_power_options(
+        p, "power file (FIT or CSV) to replay; default: the optimum, re-paced for each change"
     )
-    p.add_argument(
-        "--continue-generic",
-        action="store_true",
-        help="with --power: if the file ends early, ride on with the generic profile",
+    add_output_options(
+        p,
+        json="write the ranked sensitivities as JSON",
+        plot="draw the ranking as a bar chart",
     )
-    p.add_argument("--json", metavar="OUT", help="write the ranked sensitivities as JSON")
-    p.add_argument("--plot", metavar="OUT.png", help="draw the ranking as a bar chart")
     p.set_defaults(func=run)

@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 import math
 
-from pacing.cli._common import add_problem_options, clock, unfinished_ride
+from pacing.cli._common import (
+    add_output_options,
+    add_power_options,
+    add_problem_options,
+    figure_writer,
+    print_finish,
+    unfinished_ride,
+    write_outputs,
+)
 
 DT_RANGE_S = (0.001, 1.0)
 """Time steps ``--dt`` accepts [s]: below 1 ms a 4 km ride takes minutes and gigabytes."""
@@ -28,18 +36,34 @@ def time_step(text: str) -> float:
 
 def run(args) -> int:
     """Replay a power profile (the problem's generic one or a file) through the model."""
-    from pacing.energy import TauModel
     from pacing.io.problems import load_problem
-    from pacing.simulation import simulate
 
     problem = load_problem(args.problem, args.overrides)
+    result = _replay(args, problem)
+    _print_setup(problem, result, args.paper)
+    _print_laps(result)
+    print_finish(result)
+    print(f"  mean power {result.mean_power_w:.1f} W")
+    _print_w_prime(result)
+    _print_limits(problem, result)
+    _write_outputs(args, problem, result)
+    if not result.finished:
+        raise unfinished_ride(result, "use --continue-generic to ride on with the generic profile")
+    return 0
+
+
+def _replay(args, problem):
+    """The simulation the arguments ask for (``--power``, ``--paper``, ``--tau``, ``--dt``)."""
+    from pacing.energy import TauModel
+    from pacing.simulation import simulate
+
     power = None
     if args.power:
         from pacing.io.power import read_power_file
 
         power = read_power_file(args.power)
     tau = {"skiba2012": TauModel.SKIBA_2012, "bartram2018": TauModel.BARTRAM_2018}[args.tau]
-    result = simulate(
+    return simulate(
         problem,
         power,
         dt=args.dt,
@@ -49,12 +73,15 @@ def run(args) -> int:
         tau_s=args.tau_s,
     )
 
+
+def _print_setup(problem, result, paper: bool) -> None:
+    """The problem, the power ridden, the integration and the air, one line each."""
     env = problem.environment
     print(f"Problem {problem.name}: {problem.event.distance_m:g} m on {problem.velodrome.name}")
     print(f"  power: {result.power_source}")
     mode = (
         f"paper procedure (explicit, {result.dt_s:g} s steps, no pedalling limit)"
-        if args.paper
+        if paper
         else f"RK4, {result.dt_s:g} s steps ({result.backend})"
     )
     print(f"  mode: {mode}")
@@ -63,6 +90,10 @@ def run(args) -> int:
         f"{env.air_pressure_pa / 100:.1f} hPa, {env.relative_humidity_pct:g} % RH)"
     )
     print()
+
+
+def _print_laps(result) -> None:
+    """The lap table: distance, lap and cumulative time, mean wheel speed and power."""
     print(
         f"  {'lap':>4}{'distance [m]':>14}{'lap time [s]':>14}{'time [s]':>11}"
         f"{'speed [km/h]':>14}{'power [W]':>11}"
@@ -73,14 +104,10 @@ def run(args) -> int:
             f"{lap.mean_wheel_speed_kmh:>14.2f}{lap.mean_power_w:>11.1f}"
         )
     print()
-    if result.finished:
-        print(f"  finish {clock(result.finish_time_s)} ({result.finish_time_s:.3f} s)")
-    else:
-        print(
-            f"  not finished: {result.distance_reached_m:,.1f} m of {result.distance_m:,.0f} m "
-            f"at {result.time_reached_s:.1f} s"
-        )
-    print(f"  mean power {result.mean_power_w:.1f} W")
+
+
+def _print_w_prime(result) -> None:
+    """The lowest W' balance by the differential and the integral models."""
     for label, low in (
         ("W' lowest (differential)", result.w_prime_minimum),
         ("W' lowest (integral)", result.w_prime_minimum_integral),
@@ -90,6 +117,10 @@ def run(args) -> int:
             f"  {label}: {low.balance_j:,.0f} J ({100 * low.fraction_used:.0f} % used) at "
             f"{low.time_s:.1f} s, {low.distance_m:,.0f} m{tau_note}"
         )
+
+
+def _print_limits(problem, result) -> None:
+    """The pedalling limit's toll, the slip check (eq. 17) and the simulation's notes."""
     print(
         f"  pedalling limit: {result.clipped_time_s:.2f} s clipped, "
         f"{result.clipped_energy_j:,.0f} J not delivered"
@@ -105,38 +136,29 @@ def run(args) -> int:
         print(f"  slip: none (|eq. 17 ratio| <= {friction:g})")
     for note in result.notes:
         print(f"  note: {note}")
-    if args.json or args.csv:
-        from pacing.io.results import write_ride_csv, write_ride_json
 
-        if args.json:
-            print(f"  wrote {write_ride_json(args.json, result)}")
-        if args.csv:
-            print(f"  wrote {write_ride_csv(args.csv, result, every_s=0.1)}")
-    if args.plot:
-        from pacing import plots
 
-        print(f"  wrote {plots.save(plots.simulation_figure(result, problem), args.plot)}")
-    if not result.finished:
-        raise unfinished_ride(result, "use --continue-generic to ride on with the generic profile")
-    return 0
+def _write_outputs(args, problem, result) -> None:
+    """``--json`` (the result), ``--csv`` (every 0.1 s) and ``--plot``."""
+    from pacing.io.results import write_ride_csv, write_ride_json
+
+    write_outputs(
+        args,
+        json=lambda path: write_ride_json(path, result),
+        csv=lambda path: write_ride_csv(path, result, every_s=0.1),
+        plot=figure_writer("simulation_figure", result, problem),
+    )
 
 
 def register(sub) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser("simulate", help="replay a power profile through the model: splits, W'")
     add_problem_options(p)
-    p.add_argument(
-        "--power", metavar="FILE", help="power file (FIT or CSV); default: the generic profile"
-    )
+    add_power_options(p, "power file (FIT or CSV); default: the generic profile")
     p.add_argument(
         "--paper",
         action="store_true",
         help="the paper's explicit procedure (0.05 s, primed 0.05 m/s, no pedalling limit)",
-    )
-    p.add_argument(
-        "--continue-generic",
-        action="store_true",
-        help="if the power file ends early, ride on with the generic profile",
     )
     p.add_argument(
         "--tau",
@@ -153,7 +175,10 @@ def register(sub) -> None:
         metavar="S",
         help="time step [s], 0.001 to 1 (default 0.05, RK4 or the paper's explicit steps)",
     )
-    p.add_argument("--json", metavar="OUT", help="write the result as JSON")
-    p.add_argument("--csv", metavar="OUT", help="write the time series as CSV (every 0.1 s)")
-    p.add_argument("--plot", metavar="OUT.png", help="draw power, speed and W' balance")
+    add_output_options(
+        p,
+        json="write the result as JSON",
+        csv="write the time series as CSV (every 0.1 s)",
+        plot="draw power, speed and W' balance",
+    )
     p.set_defaults(func=run)
