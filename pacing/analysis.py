@@ -19,11 +19,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pacing.ride import Ride
-
 if TYPE_CHECKING:
     from pacing.optimization import Collocation, OptimalPacing
     from pacing.problem import Problem
+    from pacing.ride import Ride
     from pacing.sensitivity import SensitivityReport
     from pacing.simulation import SimulationResult
 
@@ -35,44 +34,12 @@ __all__ = [
     "analyse",
     "predicted_times",
     "replay_optimum",
-    "ride_of",
     "split_comparison_rows",
 ]
 
 REPLAY_HOLD_S = 60.0
 """The optimum's last power is held this long after its finish when it is replayed, so the
 replay can finish even if it is slower [s]."""
-
-
-def ride_of(result: Any, problem: Problem | None = None) -> Ride:
-    """``result`` as a :class:`~pacing.ride.Ride`: itself if it is one.
-
-    A bridge for results that are not yet :class:`~pacing.ride.Ride` objects: a view with the
-    same problem (``problem``, else the result's own), finish, splits, laps, series, warnings
-    and notes. It is the one place that guesses what a result has; once every result is a
-    Ride it returns its argument.
-
-    Raises
-    ------
-    ValueError
-        If the result does not carry its problem and none is given.
-    """
-    if isinstance(result, Ride):
-        return result
-    problem = problem if problem is not None else getattr(result, "problem", None)
-    if problem is None:
-        raise ValueError(
-            f"a {type(result).__name__} does not carry its problem; pass problem=... to use it"
-        )
-    return Ride(
-        problem=problem,
-        finish_time_s=result.finish_time_s,
-        splits=tuple(result.splits),
-        laps=tuple(getattr(result, "laps", ())),
-        series=result.series,
-        warnings=tuple(result.warnings),
-        notes=tuple(getattr(result, "notes", ())),
-    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -108,7 +75,7 @@ class ActualSplits:
         object.__setattr__(self, "time_s", t)
 
 
-def predicted_times(result: Ride, distances: Any, problem: Problem | None = None) -> np.ndarray:
+def predicted_times(ride: Ride, distances: Any) -> np.ndarray:
     """Predicted time [s] at each race distance [m]; NaN beyond the distance reached.
 
     Exact at the ride's own splits and finish; elsewhere interpolated linearly in the series
@@ -116,14 +83,11 @@ def predicted_times(result: Ride, distances: Any, problem: Problem | None = None
 
     Parameters
     ----------
-    result : Ride
+    ride : Ride
         The prediction.
     distances : array_like
         Race distances [m].
-    problem : Problem, optional
-        The problem ridden, for a result that does not carry it.
     """
-    ride = ride_of(result, problem)
     distances = np.asarray(distances, dtype=float)
     d = np.asarray(ride.series["distance_m"], dtype=float)
     t = np.asarray(ride.series["time_s"], dtype=float)
@@ -136,16 +100,14 @@ def predicted_times(result: Ride, distances: Any, problem: Problem | None = None
     return out
 
 
-def split_comparison_rows(
-    result: Ride, actual: ActualSplits, problem: Problem | None = None
-) -> list[dict[str, float]]:
+def split_comparison_rows(result: Ride, actual: ActualSplits) -> list[dict[str, float]]:
     """Predicted against ridden time at each ridden split.
 
     Returns rows ``{"distance_m", "actual_s", "predicted_s", "difference_s",
     "interval_difference_s"}``; differences are predicted minus actual [s] (positive: the
     model is slower), the interval difference is over the stretch since the previous split.
     """
-    predicted = predicted_times(result, actual.distance_m, problem)
+    predicted = predicted_times(result, actual.distance_m)
     rows, previous = [], 0.0
     for d, a, p in zip(actual.distance_m, actual.time_s, predicted, strict=True):
         diff = float(p - a)
@@ -189,10 +151,9 @@ def agreement(optimum: Ride, replay: Ride) -> dict[str, float]:
     finish), ``difference_s`` (replay minus optimum) and ``max_split_difference_s`` (the
     largest difference at the optimum's splits) [s].
     """
-    optimum = ride_of(optimum)
     distance = np.array([s.distance_m for s in optimum.splits])
     reference = np.array([s.time_s for s in optimum.splits])
-    diff = predicted_times(replay, distance, optimum.problem) - reference
+    diff = predicted_times(replay, distance) - reference
     finished = replay.finish_time_s is not None
     return {
         "optimum_s": optimum.finish_time_s,
@@ -210,8 +171,6 @@ def agreement(optimum: Ride, replay: Ride) -> dict[str, float]:
 class Analysis:
     """The results a report shows, and what was left out of it."""
 
-    problem: Problem
-    """The race."""
     result: Ride
     """The ride reported: the optimum, or the replay of a power file."""
     replay: SimulationResult | None = None
@@ -223,6 +182,11 @@ class Analysis:
     notes: tuple[str, ...] = ()
     """What the analysis left out and why, in sentences."""
 
+    @property
+    def problem(self) -> Problem:
+        """The race: the problem the reported ride rode."""
+        return self.result.problem
+
     def agreement(self) -> dict[str, float] | None:
         """:func:`agreement` of the optimum and its replay; None without a replay."""
         return None if self.replay is None else agreement(self.result, self.replay)
@@ -231,7 +195,7 @@ class Analysis:
         """:func:`split_comparison_rows` for the ridden splits; None without them."""
         if self.actual is None:
             return None
-        return split_comparison_rows(self.result, self.actual, self.problem)
+        return split_comparison_rows(self.result, self.actual)
 
 
 def _replay_sensitivities(problem, power, result, continue_with_generic) -> tuple[Any, list]:
@@ -296,4 +260,4 @@ def analyse(
         result = simulate(problem, power, continue_with_generic=continue_with_generic)
         if sensitivity:
             ranking, notes = _replay_sensitivities(problem, power, result, continue_with_generic)
-    return Analysis(problem, result, replay, actual, ranking, tuple(notes))
+    return Analysis(result, replay, actual, ranking, tuple(notes))

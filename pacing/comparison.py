@@ -69,15 +69,6 @@ def _is_whole_number_field(key: str) -> bool:
     return any(f.name == name and f.type in (int, "int") for f in dataclasses.fields(cls))
 
 
-def _lap_ends(result: OptimalPacing) -> list[tuple[float, float]]:
-    """``(distance, time)`` at every whole lap, and at the finish if it is not one."""
-    ends = [(s.distance_m, s.time_s) for s in result.splits if s.lap]
-    finish = result.problem.event.distance_m
-    if not ends or ends[-1][0] < finish - 1e-9:
-        ends.append((finish, result.finish_time_s))
-    return ends
-
-
 @dataclass(frozen=True)
 class Comparison:
     """Two optima, base and other, compared lap by lap. Differences are other minus base."""
@@ -110,28 +101,27 @@ class Comparison:
         Keys: ``lap``, ``distance_m``, ``base_lap_s``, ``other_lap_s``, ``difference_s``,
         ``base_cumulative_s``, ``other_cumulative_s``, ``cumulative_difference_s``.
         """
-        a, b = _lap_ends(self.base), _lap_ends(self.other)
-        if len(a) != len(b) or any(abs(x[0] - y[0]) > 1e-6 for x, y in zip(a, b, strict=True)):
+        a, b = self.base.laps, self.other.laps
+        if len(a) != len(b) or any(
+            abs(x.distance_m - y.distance_m) > 1e-6 for x, y in zip(a, b, strict=True)
+        ):
             raise ValueError(
                 "the two scenarios have different laps (event distance or lap length); "
                 "compare their finish times only"
             )
-        rows, prev_a, prev_b = [], 0.0, 0.0
-        for number, ((d, ta), (_, tb)) in enumerate(zip(a, b, strict=True), start=1):
-            rows.append(
-                {
-                    "lap": number,
-                    "distance_m": d,
-                    "base_lap_s": ta - prev_a,
-                    "other_lap_s": tb - prev_b,
-                    "difference_s": (tb - prev_b) - (ta - prev_a),
-                    "base_cumulative_s": ta,
-                    "other_cumulative_s": tb,
-                    "cumulative_difference_s": tb - ta,
-                }
-            )
-            prev_a, prev_b = ta, tb
-        return rows
+        return [
+            {
+                "lap": x.number,
+                "distance_m": x.distance_m,
+                "base_lap_s": x.lap_time_s,
+                "other_lap_s": y.lap_time_s,
+                "difference_s": y.lap_time_s - x.lap_time_s,
+                "base_cumulative_s": x.time_s,
+                "other_cumulative_s": y.time_s,
+                "cumulative_difference_s": y.time_s - x.time_s,
+            }
+            for x, y in zip(a, b, strict=True)
+        ]
 
     def same_laps(self) -> bool:
         """True if both scenarios have the same lap marks (so :meth:`lap_rows` works)."""

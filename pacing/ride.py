@@ -37,7 +37,6 @@ __all__ = [
     "WPrimeMinimum",
     "check_series",
     "clock",
-    "half_lap_table",
     "jsonable",
     "laps_from_splits",
     "reached_text",
@@ -237,50 +236,6 @@ def laps_from_splits(
     return tuple(laps)
 
 
-def half_lap_table(
-    splits: Sequence[Split], time_s: np.ndarray, power_w: np.ndarray, lap_length_m: float
-) -> list[dict[str, float]]:
-    """Target times for a coach on the line: one row per half lap crossed.
-
-    Parameters
-    ----------
-    splits : sequence of Split
-        Half-lap and lap splits in order.
-    time_s, power_w : array
-        Time [s] and applied power [W] along the ride (increasing time).
-    lap_length_m : float
-        Lap length [m].
-
-    Returns
-    -------
-    list of dict
-        Rows ``{"distance_m", "lap", "half_lap_s", "lap_s", "cumulative_s",
-        "mean_power_w", "mean_speed_kmh"}``: ``lap`` is the distance in laps, ``lap_s`` the
-        time of the lap ending there (only on whole laps, else NaN), the means are over the
-        half lap (power by time, speed as distance over time).
-    """
-    rows, previous_half, previous_lap, previous_d = [], 0.0, 0.0, 0.0
-    t, p = np.asarray(time_s, dtype=float), np.asarray(power_w, dtype=float)
-    for split in splits:
-        duration = split.time_s - previous_half
-        inside = (t >= previous_half - 1e-9) & (t <= split.time_s + 1e-9)
-        rows.append(
-            {
-                "distance_m": split.distance_m,
-                "lap": split.distance_m / lap_length_m,
-                "half_lap_s": duration,
-                "lap_s": split.time_s - previous_lap if split.lap else math.nan,
-                "cumulative_s": split.time_s,
-                "mean_power_w": float(np.trapezoid(p[inside], t[inside]) / duration),
-                "mean_speed_kmh": (split.distance_m - previous_d) / duration * 3.6,
-            }
-        )
-        previous_half, previous_d = split.time_s, split.distance_m
-        if split.lap:
-            previous_lap = split.time_s
-    return rows
-
-
 def reached_text(reached_m: float, distance_m: float, decimals: int = 1) -> str:
     """``"3,998.7 m of 4,000 m"``: how far a ride got, never rounded up to the distance.
 
@@ -417,10 +372,37 @@ class Ride:
     def lap_table(self) -> list[dict[str, float]]:
         """Target times for a coach on the line: one row per half lap crossed.
 
-        Rows as :func:`half_lap_table` gives them, on this ride's lap length.
+        Returns
+        -------
+        list of dict
+            Rows ``{"distance_m", "lap", "half_lap_s", "lap_s", "cumulative_s",
+            "mean_power_w", "mean_speed_kmh"}``: ``lap`` is the distance in laps of this
+            ride's track, ``lap_s`` the time of the lap ending there (only on whole laps, else
+            NaN), the means are over the half lap (power by time, speed as distance over
+            time).
         """
-        t, p = self.series["time_s"], self.series["power_w"]
-        return half_lap_table(self.splits, t, p, self.problem.velodrome.lap_length_m)
+        lap_length = self.problem.velodrome.lap_length_m
+        t = np.asarray(self.series["time_s"], dtype=float)
+        p = np.asarray(self.series["power_w"], dtype=float)
+        rows, previous_half, previous_lap, previous_d = [], 0.0, 0.0, 0.0
+        for split in self.splits:
+            duration = split.time_s - previous_half
+            inside = (t >= previous_half - 1e-9) & (t <= split.time_s + 1e-9)
+            rows.append(
+                {
+                    "distance_m": split.distance_m,
+                    "lap": split.distance_m / lap_length,
+                    "half_lap_s": duration,
+                    "lap_s": split.time_s - previous_lap if split.lap else math.nan,
+                    "cumulative_s": split.time_s,
+                    "mean_power_w": float(np.trapezoid(p[inside], t[inside]) / duration),
+                    "mean_speed_kmh": (split.distance_m - previous_d) / duration * 3.6,
+                }
+            )
+            previous_half, previous_d = split.time_s, split.distance_m
+            if split.lap:
+                previous_lap = split.time_s
+        return rows
 
     def lap_rows(self) -> list[dict[str, float]]:
         """One dict per lap: number, distance, cumulative and lap time, mean speed and power."""

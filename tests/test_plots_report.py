@@ -113,7 +113,7 @@ def _decode_png(src: str) -> bytes:
 @pytest.mark.parametrize("which", ["optimum", "ride"])
 def test_ride_figures_have_units_on_every_axis(draw, which, request):
     result = request.getfixturevalue(which)
-    fig = draw(result, Problem())
+    fig = draw(result)
     try:
         assert isinstance(fig, matplotlib.figure.Figure)
         axes = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
@@ -126,21 +126,22 @@ def test_ride_figures_have_units_on_every_axis(draw, which, request):
         matplotlib.pyplot.close(fig)
 
 
-def _without_problem(ride):
-    """A result that does not carry its problem (a SimulationResult now does, as a Ride)."""
-    return SimpleNamespace(series=ride.series, splits=ride.splits, finish_time_s=ride.finish_time_s)
-
-
-def test_simulation_result_needs_its_problem(ride):
-    with pytest.raises(ValueError, match="pass problem="):
-        plots.power_speed_figure(_without_problem(ride))
-    assert ride.problem == Problem()  # a SimulationResult carries the problem it rode
+def test_a_simulation_is_plotted_with_the_problem_it_rode(ride):
+    fig = plots.power_speed_figure(ride)  # no problem=: the SimulationResult carries it
+    try:
+        power = fig.axes[0]
+        assert power.get_title().startswith(f"{Problem().name} (simulation, rk4): power and")
+        cp = [line for line in power.get_lines() if line.get_label() == "CP"]
+        assert len(cp) == 1 and set(cp[0].get_ydata()) == {Problem().rider.cp_w}
+        assert power.get_xlim() == pytest.approx((0.0, Problem().event.distance_m))
+    finally:
+        matplotlib.pyplot.close(fig)
 
 
 def test_lap_average_says_which_laps(optimum, ride):
     mean = plots.lap_average(optimum)
     assert mean["label"] == "mean of laps 2-15" and mean["laps"] == list(range(2, 16))
-    one = plots.lap_average(ride, Problem(), lap=8)
+    one = plots.lap_average(ride, lap=8)
     assert one["label"] == "lap 8"
     # The wheels take the outer line in the bends (eq. 11): never slower than the centre of
     # mass, faster in the bend's middle, equal on the straights.
@@ -220,12 +221,27 @@ def test_schedule_rows_and_csv_match_the_optimum(optimum):
     assert table[-1]["cumulative"] == plots.clock(optimum.finish_time_s, 2)
 
 
-def test_schedule_from_a_simulation_needs_the_lap_length(ride):
-    with pytest.raises(ValueError, match="lap_length_m"):
-        report.schedule_rows(_without_problem(ride))
-    assert report.schedule_rows(ride) == report.schedule_rows(ride, LAP)  # it carries it
-    rows = report.schedule_rows(ride, LAP)
-    assert rows[-1]["cumulative_s"] == pytest.approx(ride.finish_time_s, abs=1e-9)
+@pytest.mark.parametrize("which", ["optimum", "ride"])
+def test_schedule_of_any_ride_is_its_lap_table_at_the_half_lap_marks(which, request):
+    result = request.getfixturevalue(which)
+    rows = report.schedule_rows(result)  # no lap length: the ride carries its problem
+    own = result.lap_table()
+    assert [r["half_lap"] for r in rows] == list(range(1, HALF_LAPS + 1))
+    assert [r["distance_m"] for r in rows] == [125.0 * k for k in range(1, HALF_LAPS + 1)]
+    assert [r["lap"] for r in rows] == [k / 2 for k in range(1, HALF_LAPS + 1)]
+    assert [r["cumulative_s"] for r in rows] == [s.time_s for s in result.splits]
+    for mine, theirs in zip(rows, own, strict=True):
+        assert {k: mine[k] for k in theirs} == pytest.approx(theirs, nan_ok=True)
+        assert mine["half_lap_speed_kmh"] == pytest.approx(3.6 * 125.0 / mine["half_lap_s"])
+    # Whole laps carry the lap time of the ride's own laps; half laps none.
+    whole = [r["lap_s"] for r in rows if r["half_lap"] % 2 == 0]
+    assert whole == pytest.approx([lap.lap_time_s for lap in result.laps], abs=1e-9)
+    assert all(math.isnan(r["lap_s"]) for r in rows if r["half_lap"] % 2)
+    assert rows[-1]["cumulative_s"] == pytest.approx(result.finish_time_s, abs=1e-9)
+    table = list(csv.DictReader(io.StringIO(report.schedule_csv(result))))
+    assert [float(r["cumulative_s"]) for r in table] == pytest.approx(
+        [s.time_s for s in result.splits], abs=5e-4
+    )
 
 
 def test_printable_schedule_page(optimum):
@@ -510,7 +526,7 @@ def test_report_keeps_the_callers_notes_and_lists_each_warning_once(ride):
     own = "power: a hand-made profile"
     left_out = "sensitivities left out: the ride does not finish"
     plain = _as_plain_ride(ride, warnings=(slip.replace("&gt;", ">"),), notes=(own,))
-    page = report.render_report(Problem(), plain, notes=[left_out]).html
+    page = report.render_report(plain, notes=[left_out]).html
     assert page.count(slip) == 1 and f'<li class="warn">{slip}</li>' in page
     assert page.count(own) == 1 and f"<li>{own}</li>" in page
     assert page.count(left_out) == 1 and f"<li>{left_out}</li>" in page

@@ -68,7 +68,7 @@ def run(args) -> int:
     if args.plot:
         from pacing import plots
 
-        print(f"  wrote {plots.save(plots.ride_figure(result, problem), args.plot)}")
+        print(f"  wrote {plots.save(plots.ride_figure(result), args.plot)}")
     if not result.success:
         raise CommandError(
             f"optimisation failed: IPOPT says {sol.status} after {sol.iterations} iterations"

@@ -115,7 +115,7 @@ def run(args) -> int:
     if args.plot:
         from pacing import plots
 
-        print(f"  wrote {plots.save(plots.simulation_figure(result, problem), args.plot)}")
+        print(f"  wrote {plots.save(plots.simulation_figure(result), args.plot)}")
     if not result.finished:
         raise unfinished_ride(result, "use --continue-generic to ride on with the generic profile")
     return 0

@@ -4,8 +4,8 @@ Every function returns a :class:`matplotlib.figure.Figure` that belongs to no py
 window, so importing this module selects no backend and leaves a notebook's alone;
 :func:`save` writes a figure to a file. Ride figures take any :class:`pacing.ride.Ride` (an
 :class:`pacing.optimization.OptimalPacing`, a :class:`pacing.simulation.SimulationResult`...) and
-draw its problem's track and rider (``problem=`` draws another's, or gives the problem to a
-result that does not carry it) from the series of :data:`pacing.ride.SERIES_NAMES`.
+draw the track and rider of the problem it rode from the series of
+:data:`pacing.ride.SERIES_NAMES`.
 A series that is not finite or beyond :data:`PLOT_LIMITS` is refused with a ValueError.
 
 Race distance is on the wheel path (the measurement line); bends (entry to exit) are shaded

@@ -12,7 +12,6 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import MultipleLocator
 
-from pacing.analysis import ride_of
 from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.ride import SERIES_UNITS, Ride, clock
@@ -81,12 +80,6 @@ def save(fig: Figure, path: str | Path) -> Path:
 # Helpers for ride figures
 
 
-def ride_and_problem(result: Ride, problem: Problem | None) -> tuple[Ride, Problem]:
-    """The ride, and the problem to draw: ``problem``, else the ride's own."""
-    ride = ride_of(result, problem)
-    return ride, problem if problem is not None else ride.problem
-
-
 def drawable(ride: Ride) -> dict[str, np.ndarray]:
     """The ride's series as float arrays, refusing drawn ones that are broken.
 
@@ -123,13 +116,14 @@ def kind(result: Ride) -> str:
     return "ride"
 
 
-def ride_title(result: Ride, problem: Problem, what: str) -> str:
-    finish = result.finish_time_s
+def ride_title(ride: Ride, what: str) -> str:
+    """``"<problem> (<kind>): <what>; finish m:ss.sss"`` (or ``"not finished"``)."""
+    finish = ride.finish_time_s
     done = f"finish {clock(finish)}" if finish is not None else "not finished"
-    return f"{problem.name} ({kind(result)}): {what}; {done}"
+    return f"{ride.problem.name} ({kind(ride)}): {what}; {done}"
 
 
-def distance_axis(ax, problem, end: float) -> None:
+def distance_axis(ax, problem: Problem, end: float) -> None:
     """Race-distance x axis: bends shaded, ticks every 500 m, minor ticks every lap."""
     shade_bends(ax, problem.velodrome, end)
     ax.set_xlim(0, end)

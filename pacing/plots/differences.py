@@ -11,9 +11,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
 
-from pacing.analysis import ActualSplits, predicted_times, ride_of
-from pacing.plots._base import drawable, ride_and_problem
-from pacing.problem import Problem
+from pacing.analysis import ActualSplits, predicted_times
+from pacing.plots._base import drawable
 from pacing.ride import Ride, clock
 
 
@@ -72,19 +71,15 @@ def _difference_figure(
     return fig
 
 
-def splits_figure(
-    result: Ride, actual: ActualSplits, problem: Problem | None = None, *, label: str = "model"
-) -> Figure:
+def splits_figure(ride: Ride, actual: ActualSplits, *, label: str = "model") -> Figure:
     """Predicted minus actual split times against distance (Lukes et al. 2012, Figure 8).
 
     Parameters
     ----------
-    result : Ride
+    ride : Ride
         The prediction.
     actual : ActualSplits
         The ridden splits (:class:`pacing.analysis.ActualSplits`).
-    problem : Problem, optional
-        The problem ridden; default the ride's own.
     label : str
         Name of the prediction in labels.
 
@@ -94,13 +89,13 @@ def splits_figure(
         Top: the cumulative difference at each split (positive: the model is slower than
         the ride). Bottom: the difference gained or lost over each split interval.
     """
-    ride, problem = ride_and_problem(result, problem)
     drawable(ride)
     distance = np.asarray(actual.distance_m, dtype=float)
     ridden = np.asarray(actual.time_s, dtype=float)
     predicted = predicted_times(ride, distance)
     source = actual.source
-    title = f"{problem.name}: {label} against ridden splits" + (f" ({source})" if source else "")
+    title = f"{ride.problem.name}: {label} against ridden splits"
+    title += f" ({source})" if source else ""
     return _difference_figure(
         distance, predicted, ridden, title=title, predicted_label=label, actual_label="ridden"
     )
@@ -120,10 +115,9 @@ def agreement_figure(optimum: Ride, replay: Ride) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    optimum = ride_of(optimum)
     distance = np.array([s.distance_m for s in optimum.splits])
     reference = np.array([s.time_s for s in optimum.splits])
-    replayed = predicted_times(replay, distance, optimum.problem)
+    replayed = predicted_times(replay, distance)
     replayed_finish = (
         clock(replay.finish_time_s) if replay.finish_time_s is not None else "(not finished)"
     )

@@ -17,7 +17,6 @@ from pacing.plots._base import (
     coloured_path,
     distance_axis,
     drawable,
-    ride_and_problem,
     ride_title,
     shade_bends,
     speed_limits,
@@ -126,8 +125,9 @@ def _w_prime_panel(ax, s, problem):
     ax.legend(loc="upper right", fontsize=9, ncols=3)
 
 
-def _ride_panels(result, problem, panels, what, heights=None) -> Figure:
-    ride, problem = ride_and_problem(result, problem)
+def _ride_panels(ride: Ride, panels, what: str, heights=None) -> Figure:
+    """The named panels (power, speed, lean, w_prime) one above the other, by race distance."""
+    problem = ride.problem
     s = drawable(ride)
     d = s["distance_m"]
     end = float(d[-1]) if d.size else problem.event.distance_m
@@ -143,109 +143,51 @@ def _ride_panels(result, problem, panels, what, heights=None) -> Figure:
         else:
             _w_prime_panel(ax, s, problem)
         distance_axis(ax, problem, end)
-    axes[0].set_title(ride_title(result, problem, what))
+    axes[0].set_title(ride_title(ride, what))
     axes[-1].set_xlabel("race distance [m] (wheel path)")
     return fig
 
 
-def power_speed_figure(result: Ride, problem: Problem | None = None) -> Figure:
-    """Power and speed (wheels and centre of mass) against race distance, bends shaded.
-
-    Parameters
-    ----------
-    result : Ride
-        The ride.
-    problem : Problem, optional
-        The problem to draw; default the ride's own.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    return _ride_panels(result, problem, ("power", "speed"), "power and speed")
+def power_speed_figure(ride: Ride) -> Figure:
+    """Power and speed (wheels and centre of mass) against race distance, bends shaded."""
+    return _ride_panels(ride, ("power", "speed"), "power and speed")
 
 
-def lean_w_prime_figure(result: Ride, problem: Problem | None = None) -> Figure:
+def lean_w_prime_figure(ride: Ride) -> Figure:
     """Lean angle (with the track's banking) and W' balance against race distance.
 
     Lean is from the vertical (0 upright); where it equals the banking the bicycle stands
     square to the track (no camber, no scrub, eq. 16).
-
-    Parameters
-    ----------
-    result : Ride
-        The ride.
-    problem : Problem, optional
-        The problem to draw; default the ride's own.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
     """
-    return _ride_panels(result, problem, ("lean", "w_prime"), "lean and W' balance")
+    return _ride_panels(ride, ("lean", "w_prime"), "lean and W' balance")
 
 
-def ride_figure(result: Ride, problem: Problem | None = None) -> Figure:
+def ride_figure(ride: Ride) -> Figure:
     """Power, speed, lean and W' balance against race distance in one figure.
 
     The figure of ``pacing optimize --plot``.
-
-    Parameters
-    ----------
-    result : Ride
-        The ride.
-    problem : Problem, optional
-        The problem to draw; default the ride's own.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
     """
-    return _ride_panels(
-        result,
-        problem,
-        ("power", "speed", "lean", "w_prime"),
-        "power, speed, lean and W' balance",
-        heights=[1.2, 1.2, 0.9, 0.9],
-    )
+    panels = ("power", "speed", "lean", "w_prime")
+    what = "power, speed, lean and W' balance"
+    return _ride_panels(ride, panels, what, heights=[1.2, 1.2, 0.9, 0.9])
 
 
-def simulation_figure(result: Ride, problem: Problem | None = None) -> Figure:
+def simulation_figure(ride: Ride) -> Figure:
     """Power, speeds and W' balance against race distance, bends shaded.
 
     The figure of ``pacing simulate --plot`` (formerly ``pacing.plots_ride``).
-
-    Parameters
-    ----------
-    result : Ride
-        The ride.
-    problem : Problem, optional
-        The problem to draw; default the ride's own.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
     """
-    return _ride_panels(
-        result,
-        problem,
-        ("power", "speed", "w_prime"),
-        "power, speed and W' balance",
-        heights=[1.2, 1.2, 1],
-    )
+    what = "power, speed and W' balance"
+    return _ride_panels(ride, ("power", "speed", "w_prime"), what, heights=[1.2, 1.2, 1])
 
 
-def lap_average(
-    result: Ride, problem: Problem | None = None, *, lap: int | None = None, points: int = 501
-) -> dict[str, Any]:
+def lap_average(ride: Ride, *, lap: int | None = None, points: int = 501) -> dict[str, Any]:
     """Speeds over one lap, or averaged over the laps of the race's steady middle.
 
     Parameters
     ----------
-    result : Ride
+    ride : Ride
         The ride.
-    problem : Problem, optional
-        The problem to draw; default the ride's own.
     lap : int, optional
         Lap number from 1. None averages laps 2 to N-1 of the N whole laps ridden (laps 2-15
         of a 4 km pursuit on a 250 m track), leaving out the standing start and the finish;
@@ -261,9 +203,8 @@ def lap_average(
         ``power_w`` (mean), ``laps`` (the lap numbers used) and ``label`` (e.g.
         ``"mean of laps 2-15"``).
     """
-    ride, problem = ride_and_problem(result, problem)
     s = drawable(ride)
-    length = problem.velodrome.lap_length_m
+    length = ride.problem.velodrome.lap_length_m
     whole = math.floor(float(s["distance_m"][-1]) / length + 1e-9)
     if whole < 1:
         raise ValueError(
@@ -363,7 +304,7 @@ def _lap_profiles(ax_v, ax_p, problem: Problem, mean: dict[str, Any]) -> None:
         ax.grid(alpha=0.35)
 
 
-def lap_figure(result: Ride, problem: Problem | None = None, *, lap: int | None = None) -> Figure:
+def lap_figure(ride: Ride, *, lap: int | None = None) -> Figure:
     """The lap in plan view coloured by wheel speed, and speeds and power around the lap.
 
     Race distance is mapped to lap distance (modulo the lap length) onto the plan view of
@@ -371,10 +312,8 @@ def lap_figure(result: Ride, problem: Problem | None = None, *, lap: int | None 
 
     Parameters
     ----------
-    result : Ride
+    ride : Ride
         The ride.
-    problem : Problem, optional
-        The problem to draw; default the ride's own.
     lap : int, optional
         One lap (from 1), or None for the mean of the middle laps (see :func:`lap_average`);
         the title says which.
@@ -383,8 +322,8 @@ def lap_figure(result: Ride, problem: Problem | None = None, *, lap: int | None 
     -------
     matplotlib.figure.Figure
     """
-    ride, problem = ride_and_problem(result, problem)
-    mean = lap_average(ride, problem, lap=lap)
+    problem = ride.problem
+    mean = lap_average(ride, lap=lap)
     fig = Figure(figsize=(12, 5.6), layout="constrained")
     grid = fig.add_gridspec(2, 2, width_ratios=[1.15, 1])
     _lap_plan(fig.add_subplot(grid[:, 0]), problem.velodrome, mean)

@@ -52,19 +52,17 @@ def report_figures(analysis: Analysis, label: str) -> dict[str, bytes]:
 
     ``label`` names the prediction in the split comparison (``"optimum"`` or ``"model"``).
     """
-    result, problem = analysis.result, analysis.problem
+    result = analysis.result
     figures = {
-        "power_speed": figure_png(plots.power_speed_figure(result, problem)),
-        "lean_w_prime": figure_png(plots.lean_w_prime_figure(result, problem)),
+        "power_speed": figure_png(plots.power_speed_figure(result)),
+        "lean_w_prime": figure_png(plots.lean_w_prime_figure(result)),
     }
-    if float(result.series["distance_m"][-1]) >= problem.velodrome.lap_length_m:
-        figures["lap"] = figure_png(plots.lap_figure(result, problem))
+    if float(result.series["distance_m"][-1]) >= result.problem.velodrome.lap_length_m:
+        figures["lap"] = figure_png(plots.lap_figure(result))
     if analysis.replay is not None:
         figures["replay_check"] = figure_png(plots.agreement_figure(result, analysis.replay))
     if analysis.actual is not None:
-        figures["splits"] = figure_png(
-            plots.splits_figure(result, analysis.actual, problem, label=label)
-        )
+        figures["splits"] = figure_png(plots.splits_figure(result, analysis.actual, label=label))
     if analysis.sensitivity is not None:
         figures["sensitivity"] = figure_png(plots.sensitivity_figure(analysis.sensitivity))
     return figures

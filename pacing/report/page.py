@@ -12,8 +12,13 @@ from pacing.problem import Problem
 from pacing.report import sections
 from pacing.report._html import escape, page
 from pacing.report.figures import figures_section, report_figures
-from pacing.report.schedule import describe, schedule_csv, schedule_html, schedule_table
-from pacing.report.schedule import schedule_rows as _schedule_rows
+from pacing.report.schedule import (
+    describe,
+    schedule_csv,
+    schedule_html,
+    schedule_rows,
+    schedule_table,
+)
 from pacing.ride import Ride
 from pacing.simulation import SimulationResult
 
@@ -85,11 +90,11 @@ def _summary(analysis: Analysis, kind: str) -> dict[str, Any]:
 def _body(analysis: Analysis, title: str, who: str, figures: dict[str, bytes]) -> str:
     """Every section of the page, in order."""
     problem, result = analysis.problem, analysis.result
-    lap = plots.lap_average(result, problem)["label"] if "lap" in figures else None
+    lap = plots.lap_average(result)["label"] if "lap" in figures else None
     parts = [
         f"<h1>{escape(title)}</h1>",
         f'<p class="subtitle">{escape(describe(problem))}</p>',
-        sections.result_section(result, problem),
+        sections.result_section(result),
         sections.inputs_section(problem),
     ]
     if analysis.replay is not None:
@@ -103,7 +108,7 @@ def _body(analysis: Analysis, title: str, who: str, figures: dict[str, bytes]) -
         "<h2>Lap schedule</h2>",
         "<p>Target times at every half lap (the printable page and the CSV beside this "
         f"report: {REPORT_FILES['schedule']}, {REPORT_FILES['csv']}).</p>",
-        schedule_table(_schedule_rows(result, problem.velodrome.lap_length_m)),
+        schedule_table(schedule_rows(result)),
         sections.notes_section(analysis),
         f"<footer>Made with pacing {escape(__version__)}. Model: {escape(CITATION)}.</footer>",
     ]
@@ -116,19 +121,17 @@ def render_analysis(analysis: Analysis, *, title: str | None = None) -> Report:
     title = title or _title(kind, analysis.problem)
     who = "optimum" if kind == "optimum" else "model"
     figures = report_figures(analysis, who)
-    lap_length = analysis.problem.velodrome.lap_length_m
     return Report(
         title=title,
         html=page(title, "report.css", _body(analysis, title, who, figures), viewport=True),
         figures=figures,
-        schedule_csv=schedule_csv(analysis.result, lap_length),
-        schedule_html=schedule_html(analysis.result, analysis.problem),
+        schedule_csv=schedule_csv(analysis.result),
+        schedule_html=schedule_html(analysis.result),
         summary=_summary(analysis, kind),
     )
 
 
 def render_report(
-    problem: Problem,
     result: Ride,
     *,
     replay: Ride | None = None,
@@ -141,8 +144,6 @@ def render_report(
 
     Parameters
     ----------
-    problem : Problem
-        The problem ridden.
     result : Ride
         The ride reported: the optimum, or the replay of a power file.
     replay : SimulationResult, optional
@@ -156,7 +157,7 @@ def render_report(
     notes : sequence of str
         Extra notes for the page's last section (after the ride's own).
     """
-    analysis = Analysis(problem, result, replay, actual, sensitivity, tuple(notes))
+    analysis = Analysis(result, replay, actual, sensitivity, tuple(notes))
     return render_analysis(analysis, title=title)
 
 

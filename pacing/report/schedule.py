@@ -7,11 +7,10 @@ import io
 import math
 
 from pacing import __version__
-from pacing.analysis import ride_of
 from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report._html import escape, number, page
-from pacing.ride import Ride, clock, half_lap_table
+from pacing.ride import Ride, clock
 from pacing.simulation import SimulationResult
 
 __all__ = [
@@ -47,15 +46,13 @@ def lap_label(lap: float) -> str:
     return f"{whole}½" if half else f"{whole}"
 
 
-def schedule_rows(result: Ride, lap_length_m: float | None = None) -> list[dict[str, float]]:
+def schedule_rows(ride: Ride) -> list[dict[str, float]]:
     """Target times at every half lap: :meth:`pacing.ride.Ride.lap_table`, numbered.
 
     Parameters
     ----------
-    result : Ride
+    ride : Ride
         The ride whose splits are the targets.
-    lap_length_m : float, optional
-        Lap length [m], for a result that does not carry its problem; default the ride's.
 
     Returns
     -------
@@ -65,28 +62,18 @@ def schedule_rows(result: Ride, lap_length_m: float | None = None) -> list[dict[
         ``cumulative_s``, ``mean_power_w`` and ``mean_speed_kmh`` (the half lap's mean wheel
         speed, also as ``half_lap_speed_kmh``).
     """
-    if lap_length_m is None:
-        try:
-            table = ride_of(result).lap_table()
-        except ValueError:
-            raise ValueError(
-                "pass lap_length_m for a result that does not carry its problem"
-            ) from None
-    else:
-        series = result.series
-        table = half_lap_table(result.splits, series["time_s"], series["power_w"], lap_length_m)
     return [
         {"half_lap": i, **row, "half_lap_speed_kmh": row["mean_speed_kmh"]}
-        for i, row in enumerate(table, start=1)
+        for i, row in enumerate(ride.lap_table(), start=1)
     ]
 
 
-def schedule_csv(result: Ride, lap_length_m: float | None = None) -> str:
+def schedule_csv(ride: Ride) -> str:
     """The lap schedule as CSV text (columns :data:`SCHEDULE_COLUMNS`, times to 1 ms)."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(SCHEDULE_COLUMNS)
-    for row in schedule_rows(result, lap_length_m):
+    for row in schedule_rows(ride):
         writer.writerow(
             [
                 row["half_lap"],
@@ -130,26 +117,21 @@ def schedule_table(rows: list[dict[str, float]]) -> str:
     return f"<table><thead>{head}</thead><tbody>{body}</tbody></table>"
 
 
-def schedule_html(
-    result: Ride, problem: Problem | None = None, *, title: str | None = None, source: str = ""
-) -> str:
+def schedule_html(ride: Ride, *, title: str | None = None, source: str = "") -> str:
     """A printable page of target times for the coach on the line (big type, A4 portrait).
 
     Parameters
     ----------
-    result : Ride
+    ride : Ride
         The ride whose splits are the targets.
-    problem : Problem, optional
-        The problem ridden; default the ride's own.
     title : str, optional
         Page heading; default ``"Lap schedule: <problem name>"``.
     source : str, optional
         What the times come from (``"optimal pacing"``...); default from the kind of ride.
     """
-    ride = ride_of(result, problem)
-    problem = problem if problem is not None else ride.problem
+    problem = ride.problem
     title = title or f"Lap schedule: {problem.name}"
-    source = source or ride_source(result)
+    source = source or ride_source(ride)
     body = (
         f"<h1>{escape(title)}</h1>"
         f'<p class="target">Target {clock(ride.finish_time_s, 2)}</p>'

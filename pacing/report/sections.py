@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from pacing.analysis import Analysis, ride_of
+from pacing.analysis import Analysis
 from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report._html import escape, key_value_table, number
@@ -42,9 +42,9 @@ def _procedure_facts(result: Ride) -> list[tuple[str, str]]:
     return facts
 
 
-def result_section(result: Ride, problem: Problem) -> str:
+def result_section(ride: Ride) -> str:
     """The "Result" section: event, finish, mean power, lowest W' and the procedure."""
-    ride = ride_of(result, problem)
+    problem = ride.problem
     finish = ride.finish_time_s
     start = "standing start" if problem.event.standing_start else "flying start"
     low = float(np.min(np.asarray(ride.series["w_prime_balance_j"])))
@@ -54,7 +54,7 @@ def result_section(result: Ride, problem: Problem) -> str:
         ("finish", f"{clock(finish)} ({finish:.3f} s)" if finish is not None else "not finished"),
         ("mean power", f"{ride.mean_power_w:.0f} W"),
         ("lowest W' balance", f"{low:,.0f} J of {problem.rider.w_prime_j:,.0f} J"),
-        *_procedure_facts(result),
+        *_procedure_facts(ride),
     ]
     return "<h2>Result</h2>" + key_value_table(facts)
 
@@ -156,7 +156,7 @@ def notes_section(analysis: Analysis) -> str:
     warnings = list(analysis.result.warnings)
     if analysis.replay is not None:
         warnings += [f"replay: {w}" for w in analysis.replay.warnings]
-    notes = list(ride_of(analysis.result, analysis.problem).notes) + list(analysis.notes)
+    notes = list(analysis.result.notes) + list(analysis.notes)
     if not warnings and not notes:
         return ""
     items = [f'<li class="warn">{escape(w)}</li>' for w in warnings]
