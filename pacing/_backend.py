@@ -13,31 +13,23 @@ import numpy as np
 
 _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
 
-_NUMPY = SimpleNamespace(
-    sin=np.sin,
-    cos=np.cos,
-    atan=np.arctan,
-    sqrt=np.sqrt,
-    exp=np.exp,
-    fabs=np.abs,
-    fmin=np.minimum,
-    fmax=np.maximum,
-    fmod=np.mod,
-    symbolic=False,
+_FUNCTIONS = (
+    # name, numpy, CasADi
+    ("sin", np.sin, ca.sin),
+    ("cos", np.cos, ca.cos),
+    ("atan", np.arctan, ca.atan),
+    ("sqrt", np.sqrt, ca.sqrt),
+    ("exp", np.exp, ca.exp),
+    ("fabs", np.abs, ca.fabs),
+    ("fmin", np.minimum, ca.fmin),
+    ("fmax", np.maximum, ca.fmax),
+    ("fmod", np.mod, ca.fmod),
 )
+"""Each function of the namespace, as numpy and as CasADi spell it (one list, so the two
+namespaces cannot drift apart)."""
 
-_CASADI = SimpleNamespace(
-    sin=ca.sin,
-    cos=ca.cos,
-    atan=ca.atan,
-    sqrt=ca.sqrt,
-    exp=ca.exp,
-    fabs=ca.fabs,
-    fmin=ca.fmin,
-    fmax=ca.fmax,
-    fmod=ca.fmod,
-    symbolic=True,
-)
+_NUMPY = SimpleNamespace(symbolic=False, **{name: f for name, f, _ in _FUNCTIONS})
+_CASADI = SimpleNamespace(symbolic=True, **{name: f for name, _, f in _FUNCTIONS})
 
 
 def is_symbolic(*values: object) -> bool:

@@ -283,6 +283,22 @@ def pedal_force_bound(problem: Problem) -> float:
     return PEDAL_FORCE_MARGIN * torque * 2 * math.pi / problem.bike.development_m
 
 
+def _rider_phase(problem: Problem, rate: ca.Function, paths: int, **phase) -> Phase:
+    """A phase ridden by the rider: pedal force from 0 to its bound, every path limit <= 0.
+
+    ``phase`` gives the rest of the :class:`Phase` (name, domain, states and their bounds...).
+    """
+    return Phase(
+        control="pedal_force_n",
+        rate=rate,
+        path_lower=(-math.inf,) * paths,
+        path_upper=(0.0,) * paths,
+        control_lower=0.0,
+        control_upper=pedal_force_bound(problem),
+        **phase,
+    )
+
+
 def _start_phase(problem: Problem, start_m: float, rate: ca.Function, paths: int) -> Phase:
     """The standing start in time, from rest to ``start_m`` (free duration)."""
     a0 = START_ACCELERATION_MPS2
@@ -292,18 +308,15 @@ def _start_phase(problem: Problem, start_m: float, rate: ca.Function, paths: int
         states = np.vstack([0.5 * a0 * t**2, a0 * t, np.full_like(t, w0)])
         return states, np.full(t.size, GUESS_FORCE_N[0])
 
-    return Phase(
+    return _rider_phase(
+        problem,
+        rate,
+        paths,
         name="start",
         domain="time",
         states=("distance_m", "speed_mps", "w_prime_balance_kj"),
-        control="pedal_force_n",
-        rate=rate,
-        path_lower=(-math.inf,) * paths,
-        path_upper=(0.0,) * paths,
         state_lower=(0.0, 0.0, 0.0),
         state_upper=(1.5 * start_m, MAX_SPEED_MPS, 1.01 * w0),
-        control_lower=0.0,
-        control_upper=pedal_force_bound(problem),
         start=0.0,
         end=None,
         end_bounds=START_DURATION_S,
@@ -335,18 +348,15 @@ def _race_phase(
         wbal = w0 * (1 - 0.9 * (run / (finish - start_m)))
         return np.vstack([t, v, wbal]), np.full(s.size, GUESS_FORCE_N[1])
 
-    return Phase(
+    return _rider_phase(
+        problem,
+        rate,
+        paths,
         name="race",
         domain="distance",
         states=("time_s", "speed_mps", "w_prime_balance_kj"),
-        control="pedal_force_n",
-        rate=rate,
-        path_lower=(-math.inf,) * paths,
-        path_upper=(0.0,) * paths,
         state_lower=(0.0, MIN_RACE_SPEED_MPS, 0.0),
         state_upper=(math.inf, MAX_SPEED_MPS, 1.01 * w0),
-        control_lower=0.0,
-        control_upper=pedal_force_bound(problem),
         start=start_m,
         end=finish,
         time_state=0,

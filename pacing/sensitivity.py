@@ -31,7 +31,8 @@ optimum (:func:`optimum_sensitivities`)
     few ms per step anyway (``benchmarks/README.md``).
 
 Each gradient is also given per practical step (0.01 m^2 of CdA, 1 kg, 1 degC, 10 hPa, ...,
-:data:`QUANTITIES`) and with a sentence saying which way a user would move it.
+:data:`pacing.sensitivity_report.QUANTITIES`) and with a sentence saying which way a user
+would move it.
 
 When the problem has no measured air pressure the pressure comes from the altitude by
 eq. 14, and the report gives the venue altitude instead of the pressure, by the chain rule
@@ -66,24 +67,11 @@ from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Problem
 from pacing.profile import PowerProfile, power_source
 from pacing.ride import reached_text
-from pacing.sensitivity_report import (
-    NO_EFFECT_ON_REPLAY,
-    QUANTITIES,
-    Method,
-    Quantity,
-    Sensitivity,
-    SensitivityReport,
-    rows_from_gradient,
-)
+from pacing.sensitivity_report import Method, SensitivityReport, rows_from_gradient
 from pacing.simulation import simulate
 
 __all__ = [
     "GRADIENT_DT_S",
-    "NO_EFFECT_ON_REPLAY",
-    "QUANTITIES",
-    "Method",
-    "Quantity",
-    "Sensitivity",
     "SensitivityReport",
     "optimum_sensitivities",
     "simulation_sensitivities",

@@ -39,12 +39,11 @@ from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Environment, Problem, Rider
 from pacing.sensitivity import (
     GRADIENT_DT_S,
-    QUANTITIES,
-    Sensitivity,
     SensitivityReport,
     optimum_sensitivities,
     simulation_sensitivities,
 )
+from pacing.sensitivity_report import QUANTITIES, Sensitivity
 from pacing.simulation import simulate
 
 DT = GRADIENT_DT_S  # the default the user gets
