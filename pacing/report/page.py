@@ -7,20 +7,19 @@ from typing import Any
 
 from pacing import __version__, plots
 from pacing.analysis import ActualSplits, Analysis, analyse
-from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report import sections
 from pacing.report._html import escape, page
 from pacing.report.figures import figures_section, report_figures
 from pacing.report.schedule import (
     describe,
+    ride_kind,
     schedule_csv,
     schedule_html,
     schedule_rows,
     schedule_table,
 )
 from pacing.ride import Ride
-from pacing.simulation import SimulationResult
 
 __all__ = ["CITATION", "REPORT_FILES", "Report", "build_report", "render_analysis", "render_report"]
 
@@ -48,12 +47,6 @@ class Report:
     summary: dict[str, Any] = field(default_factory=dict)
     """Headline numbers: kind, finish times, agreement, split comparison; and the analysis's
     ``result``, ``replay``, ``sensitivity`` and ``notes``."""
-
-
-def _kind(result: Ride) -> str:
-    if isinstance(result, OptimalPacing):
-        return "optimum"
-    return "simulation" if isinstance(result, SimulationResult) else "ride"
 
 
 def _title(kind: str, problem: Problem) -> str:
@@ -117,7 +110,7 @@ def _body(analysis: Analysis, title: str, who: str, figures: dict[str, bytes]) -
 
 def render_analysis(analysis: Analysis, *, title: str | None = None) -> Report:
     """Render an analysis as a :class:`Report` (pure: results in, strings and bytes out)."""
-    kind = _kind(analysis.result)
+    kind = ride_kind(analysis.result)
     title = title or _title(kind, analysis.problem)
     who = "optimum" if kind == "optimum" else "model"
     figures = report_figures(analysis, who)

@@ -17,6 +17,7 @@ __all__ = [
     "SCHEDULE_COLUMNS",
     "describe",
     "lap_label",
+    "ride_kind",
     "ride_source",
     "schedule_csv",
     "schedule_html",
@@ -145,8 +146,15 @@ def schedule_html(ride: Ride, *, title: str | None = None, source: str = "") -> 
     return page(title, "schedule.css", body)
 
 
-def ride_source(result: Ride) -> str:
+def ride_kind(ride: Ride) -> str:
+    """What rode: ``"optimum"``, ``"simulation"`` or (any other Ride) ``"ride"``."""
+    if isinstance(ride, OptimalPacing):
+        return "optimum"
+    return "simulation" if isinstance(ride, SimulationResult) else "ride"
+
+
+def ride_source(ride: Ride) -> str:
     """What a ride's times come from, in words: ``"optimal pacing"`` or ``"simulated ride"``."""
-    if isinstance(result, OptimalPacing):
-        return "optimal pacing"
-    return "simulated ride" if isinstance(result, SimulationResult) else "ride"
+    return {"optimum": "optimal pacing", "simulation": "simulated ride"}.get(
+        ride_kind(ride), "ride"
+    )
