@@ -166,10 +166,10 @@ def print_finish(ride) -> None:
     if ride.finished:
         print(f"  finish {clock(ride.finish_time_s)} ({ride.finish_time_s:.3f} s)")
     else:
-        print(
-            f"  not finished: {ride.distance_reached_m:,.1f} m of {ride.distance_m:,.0f} m "
-            f"at {ride.time_reached_s:.1f} s"
-        )
+        from pacing.ride import reached_text
+
+        reached = reached_text(ride.distance_reached_m, ride.distance_m)
+        print(f"  not finished: {reached} at {ride.time_reached_s:.1f} s")
 
 
 def print_problem_header(problem) -> None:

@@ -25,7 +25,7 @@ def run(args) -> int:
     print_problem_header(problem)
     _print_laps(result)
     _print_summary(result)
-    _write_outputs(args, problem, result)
+    _write_outputs(args, result)
     if not result.success:
         sol = result.solver
         raise CommandError(
@@ -93,7 +93,7 @@ def _print_summary(result) -> None:
         print(f"  warning: {note}")
 
 
-def _write_outputs(args, problem, result) -> None:
+def _write_outputs(args, result) -> None:
     """``--json`` (the result), ``--csv`` (the optimal trajectory) and ``--plot``."""
     from pacing.io.results import write_json, write_series_csv
     from pacing.optimization import SERIES_KEYS
@@ -102,7 +102,7 @@ def _write_outputs(args, problem, result) -> None:
         args,
         json=lambda path: write_json(path, result.to_dict()),
         csv=lambda path: write_series_csv(path, {k: result.series[k] for k in SERIES_KEYS}),
-        plot=figure_writer("ride_figure", result, problem),
+        plot=figure_writer("ride_figure", result),
     )
 
 

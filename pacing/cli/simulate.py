@@ -46,7 +46,7 @@ def run(args) -> int:
     print(f"  mean power {result.mean_power_w:.1f} W")
     _print_w_prime(result)
     _print_limits(problem, result)
-    _write_outputs(args, problem, result)
+    _write_outputs(args, result)
     if not result.finished:
         raise unfinished_ride(result, "use --continue-generic to ride on with the generic profile")
     return 0
@@ -138,7 +138,7 @@ def _print_limits(problem, result) -> None:
         print(f"  note: {note}")
 
 
-def _write_outputs(args, problem, result) -> None:
+def _write_outputs(args, result) -> None:
     """``--json`` (the result), ``--csv`` (every 0.1 s) and ``--plot``."""
     from pacing.io.results import write_ride_csv, write_ride_json
 
@@ -146,7 +146,7 @@ def _write_outputs(args, problem, result) -> None:
         args,
         json=lambda path: write_ride_json(path, result),
         csv=lambda path: write_ride_csv(path, result, every_s=0.1),
-        plot=figure_writer("simulation_figure", result, problem),
+        plot=figure_writer("simulation_figure", result),
     )
 
 
