@@ -71,7 +71,7 @@ def read_power_file(
     bytes 8-11 are the FIT signature ``.FIT`` is read as FIT, else as CSV.
 
     Power must be physically possible: no sample above ``max_power_w`` (peak) and no mean
-    above ``max_sustained_power_w`` over any :data:`~pacing.problem.SUSTAINED_WINDOW_S`
+    above ``max_sustained_power_w`` over any :data:`~pacing.profile.SUSTAINED_WINDOW_S`
     (10 s) window that starts or ends at a sample (power interpolated linearly between
     samples; a file shorter than the window has only the peak bound). Negative and
     non-finite power are refused too.
@@ -82,10 +82,10 @@ def read_power_file(
         The file.
     max_power_w : float
         Highest power of any sample [W], > 0 (``math.inf`` turns the bound off); default
-        :data:`~pacing.problem.MAX_POWER_W` (4,000 W).
+        :data:`~pacing.profile.MAX_POWER_W` (4,000 W).
     max_sustained_power_w : float
         Highest mean power over 10 s [W], > 0; default
-        :data:`~pacing.problem.MAX_SUSTAINED_POWER_W` (3,000 W).
+        :data:`~pacing.profile.MAX_SUSTAINED_POWER_W` (3,000 W).
 
     Returns
     -------
