@@ -476,3 +476,27 @@ def test_project_files():
     assert "type: software" in citation and "preferred-citation:" in citation
     assert (REPO / "pacing" / "py.typed").exists()
     assert '"py.typed"' in (REPO / "pyproject.toml").read_text()
+
+
+def test_power_bounds_are_options_of_the_command(capsys, tmp_path):
+    # 4,200 W for 2 s: above the 4,000 W peak bound, within the 3,000 W mean over 10 s
+    path = tmp_path / "sprint.csv"
+    rows = "".join(f"{t},{4200 if t in (3, 4) else 400}\n" for t in range(300))
+    path.write_text("secs,watts\n" + rows)
+    status, out, err = run(capsys, "simulate", "--power", str(path))
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert "4200 W at t = 3 s (line 5) is above the 4000 W bound" in err and "--max-power" in err
+    status, out, err = run(capsys, "simulate", "--power", str(path), "--max-power", "4500")
+    assert status == 0, err
+    assert "finish" in out
+    status, _, err = run(
+        capsys,
+        "simulate",
+        "--power",
+        str(path),
+        "--max-power",
+        "4500",
+        "--max-sustained-power",
+        "300",
+    )
+    assert status == 2 and "above the 300 W sustained bound" in err

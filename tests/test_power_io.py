@@ -638,7 +638,8 @@ def test_peak_bound(tmp_path):
         ValueError,
         match=re.escape(
             f"{path}: power 4000.5 W at t = 3 s (line 5) is above the 4000 W bound on any "
-            f"sample; if the file is right, read it with a higher max_power_w"
+            f"sample; if the file is right, raise the bound (--max-power W on the command line, "
+            f"max_power_w= of read_power_file)"
         ),
     ) as excinfo:
         read_power_file(path)
@@ -658,7 +659,8 @@ def test_sustained_bound_is_a_10_s_mean(tmp_path):
         ValueError,
         match=re.escape(
             f"{path}: mean power 3100 W over the 10 s from t = 5 s (line 7) is above the 3000 W "
-            f"sustained bound; if the file is right, read it with a higher max_sustained_power_w"
+            f"sustained bound; if the file is right, raise the bound (--max-sustained-power W on "
+            f"the command line, max_sustained_power_w= of read_power_file)"
         ),
     ) as excinfo:
         read_power_file(path)

@@ -111,13 +111,38 @@ def add_problem_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_power_options(parser: argparse.ArgumentParser, power_help: str) -> None:
-    """Add ``--power FILE`` (``power_help`` says what it does here) and ``--continue-generic``."""
+    """Add ``--power FILE`` and the options that go with it.
+
+    ``power_help`` says what ``--power`` does in the command; ``--continue-generic`` rides on
+    past the file's end, and ``--max-power``/``--max-sustained-power`` set the physical bounds
+    on the file's power (:func:`pacing.io.power.read_power_file`).
+    """
     parser.add_argument("--power", metavar="FILE", help=power_help)
     parser.add_argument(
         "--continue-generic",
         action="store_true",
         help="with --power: if the file ends early, ride on with the generic profile",
     )
+    parser.add_argument(
+        "--max-power",
+        metavar="W",
+        type=float,
+        help="with --power: refuse a file with any sample above W watts (default 4000)",
+    )
+    parser.add_argument(
+        "--max-sustained-power",
+        metavar="W",
+        type=float,
+        help="with --power: refuse a file whose mean over any 10 s is above W watts (default 3000)",
+    )
+
+
+def read_power(args: argparse.Namespace):
+    """The power file of ``--power`` as a profile, within the bounds the options set."""
+    from pacing.io.power import read_power_file
+
+    bounds = {"max_power_w": args.max_power, "max_sustained_power_w": args.max_sustained_power}
+    return read_power_file(args.power, **{k: v for k, v in bounds.items() if v is not None})
 
 
 OUTPUT_METAVARS = {"json": "OUT", "csv": "OUT", "plot": "OUT.png"}

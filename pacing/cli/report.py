@@ -10,6 +10,7 @@ from pacing.cli._common import (
     add_problem_options,
     clock,
     print_finish,
+    read_power,
     unfinished_ride,
 )
 
@@ -24,9 +25,7 @@ def run(args) -> int:
     problem = load_problem(args.problem, args.overrides)
     power = None
     if args.power:
-        from pacing.io.power import read_power_file
-
-        power = read_power_file(args.power)
+        power = read_power(args)
     actual = read_splits(args.splits) if args.splits else None
     report = render_analysis(
         analyse(

@@ -12,6 +12,7 @@ from pacing.cli._common import (
     add_power_options,
     add_problem_options,
     figure_writer,
+    read_power,
     unfinished_ride,
     write_outputs,
 )
@@ -25,7 +26,7 @@ def run(args) -> int:
 
     problem = load_problem(args.problem, args.overrides)
     if args.power:
-        report = _replay_sensitivities(problem, args.power, args.continue_generic)
+        report = _replay_sensitivities(problem, args)
     else:
         try:
             report = optimum_sensitivities(problem)
@@ -46,21 +47,20 @@ def run(args) -> int:
     return 0
 
 
-def _replay_sensitivities(problem, path: str, continue_generic: bool):
+def _replay_sensitivities(problem, args):
     """Sensitivities of a power file's replay; a replay that ends early exits 1, as simulate."""
-    from pacing.io.power import read_power_file
     from pacing.ride import UnfinishedRide
     from pacing.sensitivity import GRADIENT_DT_S, simulation_sensitivities
 
     try:
         return simulation_sensitivities(
             problem,
-            read_power_file(path),
+            read_power(args),
             dt=GRADIENT_DT_S,
-            continue_with_generic=continue_generic,
+            continue_with_generic=args.continue_generic,
         )
     except UnfinishedRide as exc:
-        if continue_generic:
+        if args.continue_generic:
             raise
         raise unfinished_ride(exc, f"{exc.consequence}; --continue-generic rides on") from None
 

@@ -11,6 +11,7 @@ from pacing.cli._common import (
     add_problem_options,
     figure_writer,
     print_finish,
+    read_power,
     unfinished_ride,
     write_outputs,
 )
@@ -59,9 +60,7 @@ def _replay(args, problem):
 
     power = None
     if args.power:
-        from pacing.io.power import read_power_file
-
-        power = read_power_file(args.power)
+        power = read_power(args)
     tau = {"skiba2012": TauModel.SKIBA_2012, "bartram2018": TauModel.BARTRAM_2018}[args.tau]
     return simulate(
         problem,

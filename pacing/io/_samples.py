@@ -74,8 +74,8 @@ def check_power(path, time_s, power_w, bounds: Bounds, lines=None) -> None:
     if bad.size:
         raise ValueError(
             f"{path}: power {power_w[bad[0]]:g} W at {place(bad[0])} is above the "
-            f"{bounds.max_power_w:g} W bound on any sample; if the file is right, read it with "
-            f"a higher max_power_w (read_power_file(path, max_power_w=...))"
+            f"{bounds.max_power_w:g} W bound on any sample; if the file is right, raise the bound "
+            f"(--max-power W on the command line, max_power_w= of read_power_file)"
         )
     mean, start = highest_mean_power(time_s, power_w, SUSTAINED_WINDOW_S)
     if mean > bounds.max_sustained_power_w:
@@ -83,9 +83,9 @@ def check_power(path, time_s, power_w, bounds: Bounds, lines=None) -> None:
         raise ValueError(
             f"{path}: mean power {mean:.0f} W over the {SUSTAINED_WINDOW_S:g} s from "
             f"{place(first) if time_s[first] == start else f't = {start:g} s'} is above the "
-            f"{bounds.max_sustained_power_w:g} W sustained bound; if the file is right, read it "
-            f"with a higher max_sustained_power_w (read_power_file(path, "
-            f"max_sustained_power_w=...))"
+            f"{bounds.max_sustained_power_w:g} W sustained bound; if the file is right, raise "
+            f"the bound (--max-sustained-power W on the command line, max_sustained_power_w= "
+            f"of read_power_file)"
         )
 
 
