@@ -18,12 +18,12 @@ import casadi as ca
 import numpy as np
 from _timing import REPEATS, clock, once  # benchmarks/_timing.py
 
+from pacing import integrate, simulation
 from pacing import sensitivity as sens
-from pacing import simulate as sim
-from pacing.io.power import PowerProfile
 from pacing.model import parameter_vector
 from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Problem
+from pacing.profile import PowerProfile
 from pacing.sensitivity import GRADIENT_DT_S
 
 # The finite differences move a Problem's fields as the tests do (tests/test_sensitivity.py).
@@ -54,7 +54,7 @@ def simulation_figures(problem):
         "(the sweep's JIT compile)",
         f"{first:.2f} s / {second:.2f} s",
     )
-    baseline = clock(lambda: sim.simulate(problem, dt=DT))
+    baseline = clock(lambda: simulation.simulate(problem, dt=DT))
     row("`simulate()`: one simulation (the baseline)", ms(baseline))
     walls, baselines, totals = [], [], []
     for _ in range(REPEATS):
@@ -74,8 +74,8 @@ def simulation_figures(problem):
     )
     # The parts: the backward sweep alone, JIT and VM.
     pv = parameter_vector(problem.parameters())
-    steps = round(sim.CHUNK_S / DT)
-    result = sim.simulate(problem, dt=DT)
+    steps = round(integrate.CHUNK_S / DT)
+    result = simulation.simulate(problem, dt=DT)
     states = sens._states_of(result, DT)
     n = states.shape[1] - 1
     chunks = -(-n // steps)
@@ -107,7 +107,7 @@ def simulation_figures(problem):
         "build: sweep function, VM / JIT-compiled (gcc -O2)",
         f"{1000 * build_vm:.0f} ms / {1000 * build_jit:.0f} ms",
     )
-    step = sim.step_function(DT)
+    step = integrate.step_function(DT)
     xs, ps, ls = ca.SX.sym("x", 2), ca.SX.sym("P", 3), ca.SX.sym("lam", 2)
     p, sens_in = ca.SX.sym("p", pv.size), ca.SX.sym("S", 2, pv.size)
     nxt = step(xs, ps, p)[0]
@@ -137,7 +137,7 @@ def simulation_figures(problem):
         wall = statistics.median(
             [sens.simulation_sensitivities(problem, dt=other).wall_s for _ in range(7)]
         )
-        base = clock(lambda o=other: sim.simulate(problem, dt=o), 7)[0]
+        base = clock(lambda o=other: simulation.simulate(problem, dt=o), 7)[0]
         row(
             f"dt = {other:g} s: gradient / one simulation; CdA, bend radius [s/unit]",
             f"{1000 * wall:.1f} ms / {1000 * base:.1f} ms = {wall / base:.2f}; "
@@ -152,8 +152,8 @@ def fd_agreement_simulation(problem, report):
     print("|---|---|---|---|")
     for r in report.sorted().rows:
         h = FD_STEP * r.step
-        up = sim.simulate(changed(problem, r.parameter, h), dt=DT).finish_time_s
-        down = sim.simulate(changed(problem, r.parameter, -h), dt=DT).finish_time_s
+        up = simulation.simulate(changed(problem, r.parameter, h), dt=DT).finish_time_s
+        down = simulation.simulate(changed(problem, r.parameter, -h), dt=DT).finish_time_s
         fd = (up - down) / (2 * h)
         rel = abs(fd - r.dT_dp) / abs(fd) if fd else 0.0
         print(f"| {r.parameter} | {r.dT_dp:+.6g} | {fd:+.6g} | {rel:.1e} |")

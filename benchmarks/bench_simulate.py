@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 from _timing import clock, once  # benchmarks/_timing.py
 
-from pacing import simulate as sim
+from pacing import integrate, simulation
 from pacing.energy import w_prime_balance_differential, w_prime_balance_integral
 from pacing.model import build_model, parameter_vector
 from pacing.problem import Problem
@@ -19,8 +19,8 @@ from pacing.problem import Problem
 
 def rollout_only(problem, dt, jit, seconds):
     """Just the CasADi rollout calls for ``seconds`` of riding (no post-processing)."""
-    steps = max(1, round(sim.CHUNK_S / dt))
-    rollout, backend = sim.rollout_function(dt, steps, jit)
+    steps = max(1, round(integrate.CHUNK_S / dt))
+    rollout, backend = integrate.rollout_function(dt, steps, jit)
     pv = parameter_vector(problem.parameters())
     chunks = int(np.ceil(seconds / (steps * dt)))
     power = np.full((3, steps), 545.0)
@@ -33,7 +33,7 @@ def rollout_only(problem, dt, jit, seconds):
 
     buffer, evaluate = rollout.buffer()
     x0, p_in = np.zeros(2), np.full((steps, 3), 545.0)
-    xs, rec = np.empty((steps, 2)), np.empty((steps, len(sim.RECORD_NAMES)))
+    xs, rec = np.empty((steps, 2)), np.empty((steps, len(integrate.RECORD_NAMES)))
     for i, a in enumerate((x0, p_in, pv)):
         buffer.set_arg(i, memoryview(a))
     buffer.set_res(0, memoryview(xs))
@@ -53,10 +53,10 @@ def main():
     problem = Problem()
 
     t_model, _ = once(build_model)
-    t_step, _ = once(lambda: sim.step_function(0.01))
-    steps = round(sim.CHUNK_S / 0.01)
-    t_vm, _ = once(lambda: sim.rollout_function(0.01, steps, jit=False))
-    t_jit, (_, backend) = once(lambda: sim.rollout_function(0.01, steps, jit=True))
+    t_step, _ = once(lambda: integrate.step_function(0.01))
+    steps = round(integrate.CHUNK_S / 0.01)
+    t_vm, _ = once(lambda: integrate.rollout_function(0.01, steps, jit=False))
+    t_jit, (_, backend) = once(lambda: integrate.rollout_function(0.01, steps, jit=True))
     rows.append(("build: pacing.model.build_model()", f"{1e3 * t_model:.0f} ms"))
     rows.append(("build: RK4 step function (SX, cse), dt = 0.01 s", f"{1e3 * t_step:.0f} ms"))
     rows.append((f"build: rollout of {steps} steps, CasADi VM", f"{1e3 * t_vm:.0f} ms"))
@@ -64,10 +64,13 @@ def main():
         (f"build: same rollout JIT-compiled (gcc -O2) -> {backend}", f"{1e3 * t_jit:.0f} ms")
     )
 
-    reference = sim.simulate(problem)
+    reference = simulation.simulate(problem)
     finish = reference.finish_time_s
     rows.append(
-        (f"4 km finish, generic profile, RK4 dt = {sim.RK4_DT_S:g} s (default)", f"{finish:.6f} s")
+        (
+            f"4 km finish, generic profile, RK4 dt = {simulation.RK4_DT_S:g} s (default)",
+            f"{finish:.6f} s",
+        )
     )
 
     for jit in (True, False):
@@ -86,11 +89,11 @@ def main():
         )
 
     for jit in (True, False):
-        result = sim.simulate(problem, jit=jit)
-        med, low = clock(lambda jit=jit: sim.simulate(problem, jit=jit))
+        result = simulation.simulate(problem, jit=jit)
+        med, low = clock(lambda jit=jit: simulation.simulate(problem, jit=jit))
         rows.append(
             (
-                f"simulate(), 4 km, default dt = {sim.RK4_DT_S:g} s ({result.backend})",
+                f"simulate(), 4 km, default dt = {simulation.RK4_DT_S:g} s ({result.backend})",
                 f"{1e3 * med:.1f} ms (min {1e3 * low:.1f})",
             )
         )
@@ -108,8 +111,8 @@ def main():
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # paper mode: never below CP
-        paper = sim.simulate(problem, paper=True)
-        med, low = clock(lambda: sim.simulate(problem, paper=True), repeats=7)
+        paper = simulation.simulate(problem, paper=True)
+        med, low = clock(lambda: simulation.simulate(problem, paper=True), repeats=7)
     rows.append(
         (
             "paper mode 4 km finish (0.05 s, primed 0.05 m/s, no pedal limit)",
@@ -123,14 +126,14 @@ def main():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for dt in (0.02, 0.01, 0.001):
-            finish_paper = sim.simulate(problem, paper=True, dt=dt).finish_time_s
+            finish_paper = simulation.simulate(problem, paper=True, dt=dt).finish_time_s
             rows.append((f"paper procedure at dt = {dt:g} s: 4 km finish", f"{finish_paper:.3f} s"))
 
     # Accuracy against a fine reference, and the cost of each step size.
-    fine = sim.simulate(problem, dt=0.00125).finish_time_s
+    fine = simulation.simulate(problem, dt=0.00125).finish_time_s
     for dt in (0.05, 0.02, 0.01, 0.005, 0.0025):
-        result = sim.simulate(problem, dt=dt)
-        med, _ = clock(lambda dt=dt: sim.simulate(problem, dt=dt), repeats=7)
+        result = simulation.simulate(problem, dt=dt)
+        med, _ = clock(lambda dt=dt: simulation.simulate(problem, dt=dt), repeats=7)
         rows.append(
             (
                 f"dt = {dt:g} s: 4 km time minus dt = 0.00125 s",

@@ -70,4 +70,9 @@ def test_both_kinds_of_ride_carry_the_common_series():
     for result in (plan, ride):
         assert isinstance(result, pacing.Ride)
         assert set(SERIES_NAMES) <= set(result.series)
-        assert set(SERIES_NAMES) <= set(result.to_dataframe().columns)
+    pytest.importorskip("pandas", reason="pandas is an optional extra (pacing[pandas])")
+    for result in (plan, ride):
+        frame = result.to_dataframe()
+        assert (
+            set(SERIES_NAMES) <= set(frame.columns) and len(frame) == result.series["time_s"].size
+        )
