@@ -30,8 +30,8 @@ def run(intervals: int, repeats: int, degree: int = 3, scheme: str = "radau"):
     warm = opt.solve(Problem())  # warm re-solve of the same problem
     warm_s = time.perf_counter() - t_warm
     return {
-        "intervals": opt.n2,
-        "start_intervals": opt.n1,
+        "intervals": opt.intervals["race"],
+        "start_intervals": opt.intervals.get("start", 0),
         "finish_s": result.finish_time_s,
         "build_s": statistics.median(builds),
         "solve_s": statistics.median(solves),

@@ -19,7 +19,7 @@ import numpy as np
 
 from pacing.mesh import Mesh, build_mesh, edges_with_half_lap, knot_positions
 from pacing.model import PARAMETER_NAMES
-from pacing.ocp import OptimalControlProblem, Phase, PhaseEnds
+from pacing.ocp import SMOOTHING, OptimalControlProblem, Phase, PhaseEnds
 from pacing.problem import Problem
 
 __all__ = [
@@ -43,7 +43,7 @@ class Collocation:
     Parameters
     ----------
     intervals : int
-        Collocation intervals over the race phase (distance), as a target: each velodrome
+        Collocation intervals of a distance-domain phase, as a target: each velodrome
         piece (a region, or half a straight) gets a share in proportion to its length,
         finer over the first lap, and at least one, so a 4 km race on a 250 m track never
         has fewer than 162 (the default 160 gives 196).
@@ -52,16 +52,16 @@ class Collocation:
     scheme : {"radau", "legendre"}
         Collocation points: Radau IIA (stiffly accurate, includes the interval end) or
         Gauss-Legendre.
-    start_intervals : int
-        Intervals of the start phase (time), graded finer towards the gun.
-    start_phase_m : float or None
-        Length of the start phase [m]; default ``min(10, 0.8 * half the straight)`` so that
-        the start phase lies on the home straight.
+    time_intervals : int
+        Intervals of a time-domain phase that does not state its own
+        (:attr:`pacing.ocp.Phase.intervals`): enough for a pursuit's start of a few seconds;
+        a long time-domain phase states its count, graded by its ``grading``.
     first_lap_refinement : float
         How much finer the mesh is over the first lap than later.
     smoothing : float
-        Weight ``eps`` of the penalty ``eps * integral (dF/ds)^2 ds`` on the pedal force over
-        the race phase [s m/N^2], from differences between successive collocation points so
+        Weight ``eps`` of the penalty ``eps * integral (dF/ds)^2 ds`` on the pedal force that
+        a statement gives its phases (:func:`pacing.ocp.pursuit`: the race phase) [s m/N^2],
+        from differences between successive collocation points so
         that it does not depend on the mesh. It removes the chattering a singular arc invites
         and makes IPOPT converge in a few dozen iterations; the default costs about 1 ms of
         finish time (measured: 250.6832 s against 250.6821 s at a tenth of it).
@@ -70,10 +70,9 @@ class Collocation:
     intervals: int = 160
     degree: int = 3
     scheme: Literal["radau", "legendre"] = "radau"
-    start_intervals: int = 12
-    start_phase_m: float | None = None
+    time_intervals: int = 12
     first_lap_refinement: float = 2.0
-    smoothing: float = 1e-5
+    smoothing: float = SMOOTHING
 
     def __post_init__(self):
         check_integer("collocation.intervals", self.intervals, 16, 20000)
@@ -82,17 +81,9 @@ class Collocation:
             raise ValueError(
                 f"collocation.scheme must be 'radau' or 'legendre', got {self.scheme!r}"
             )
-        check_integer("collocation.start_intervals", self.start_intervals, 2, 200)
+        check_integer("collocation.time_intervals", self.time_intervals, 2, 20000)
         check_number("collocation.smoothing", self.smoothing, 0.0, 1.0)
         check_number("collocation.first_lap_refinement", self.first_lap_refinement, 1.0, 20.0)
-        start = self.start_phase_m
-        if start is not None and (
-            not isinstance(start, int | float)
-            or isinstance(start, bool)
-            or not math.isfinite(start)
-            or start <= 0
-        ):
-            raise ValueError(f"collocation.start_phase_m must be a length > 0 m, got {start!r}")
 
 
 def check_number(name: str, value: object, low: float, high: float) -> None:
@@ -190,11 +181,7 @@ class Transcription:
         self._blocks: list[tuple[str, tuple[int, int]]] = []
         self._g: list[tuple[ca.MX, float, float]] = []
         symbols, knots, ends, penalty = [], {}, {}, 0
-        # The NLP holds the phases from the last to the first: the layout from before the
-        # statement had its own module, kept so that IPOPT's round-off, and so the solution
-        # to the last bit, stay those of earlier versions (the speed at the gun is 0 to
-        # within 1e-37 m/s either way; a replay of the power is sensitive to its sign).
-        for pm in reversed(self.phases):
+        for pm in self.phases:  # in ride order, in the NLP as in the statement
             x, xc, u, end = self._variables(pm, symbols)
             knots[pm.phase.name], h = self._knots(pm, p, end)
             self._collocate(pm, ocp.track, x, xc, u, knots[pm.phase.name], h, p, cmat, dvec)
@@ -222,7 +209,7 @@ class Transcription:
         if phase.domain == "distance":
             mesh = build_mesh(problem, self.method, phase.start, phase.end)
             return PhaseMesh(phase, len(mesh.recipes) - 1, mesh, None)
-        n = self.method.start_intervals
+        n = phase.intervals or self.method.time_intervals
         grading = np.geomspace(1.0, phase.grading, n)
         return PhaseMesh(phase, n, None, grading / grading.sum())
 

@@ -22,11 +22,20 @@ cadence (and, for a rider whose limit falls with W', below the blend of that lim
 The objective is the finish time plus a tiny penalty on the pedal force's variation over
 the race phase (``smoothing``) that removes the chattering a singular arc invites.
 
-Another event is another statement. The hour record (the longest distance in a fixed time)
-is one ``"time"`` phase with ``end`` fixed at 3600 s, the distance a state (as in the start
-phase, so the track is read from it) and the objective ``-ends["hour"].xf[0]``; a flying
-start is a race phase whose initial speed is a boundary condition (:func:`pursuit` with
-``Event(standing_start=False)``).
+Another event is another statement, built from the same public pieces: :func:`rider_rates`
+(the rider's dynamics in time and in distance), :func:`rider_phase` (a phase pedalled by the
+rider), :class:`Constraint` and :class:`OptimalControlProblem`. The hour record (the longest
+distance in a fixed time) is one ``"time"`` phase with ``end`` fixed at 3600 s, the distance
+a state (as in the start phase, so the track is read from it), its own ``intervals`` and the
+objective ``-ends["hour"].xf[0]``; a flying start is a race phase whose initial speed is a
+boundary condition (:func:`pursuit` with ``Event(standing_start=False)``).
+
+A statement builder is a callable ``(problem, method) -> OptimalControlProblem``
+(:func:`pursuit` is one); ``method`` is the discretisation it will be transcribed with
+(a :class:`pacing.collocation.Collocation`), from which a statement may take what it ties to
+the mesh (:func:`pursuit` its smoothing weight; a long time phase its interval count). Pass
+a statement's own options with :func:`functools.partial`:
+``PacingOptimizer(problem, statement=partial(pursuit, start_phase_m=8.0))``.
 """
 
 from __future__ import annotations
@@ -35,7 +44,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cache
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -44,17 +53,26 @@ from pacing.energy import pedal_torque_limit
 from pacing.model import AUX_NAMES, PARAMETER_NAMES, build_model, parameter_vector
 from pacing.problem import Problem
 
+if TYPE_CHECKING:
+    from pacing.collocation import Collocation
+
 __all__ = [
     "MAX_SPEED_MPS",
     "MIN_RACE_SPEED_MPS",
+    "SMOOTHING",
     "START_DURATION_S",
     "W_SCALE",
     "Constraint",
     "OptimalControlProblem",
     "Phase",
     "PhaseEnds",
+    "StatementBuilder",
     "default_start_phase_m",
+    "pedal_force_bound",
     "pursuit",
+    "rider_phase",
+    "rider_rates",
+    "start_phase_length",
 ]
 
 W_SCALE = 1000.0
@@ -82,6 +100,9 @@ GUESS_CRUISE_MPS = 16.0
 """Speed the initial guess settles to after the start [m/s] (57.6 km/h: a pursuit's pace)."""
 GUESS_FORCE_N = (150.0, 35.0)
 """Pedal force of the initial guess in the start and race phases [N]."""
+SMOOTHING = 1e-5
+"""Default weight of the penalty on the pedal force's variation [s m/N^2]
+(``Collocation.smoothing``, which documents what it costs)."""
 GUESS_SETTLING_M = 60.0
 """Distance over which the initial guess's speed settles from the start to the cruise [m]."""
 
@@ -164,6 +185,10 @@ class Phase:
     grading: float = 1.0
     """Ratio of the last to the first interval of a time-domain phase (finer where the
     solution changes fastest, at the start)."""
+    intervals: int | None = None
+    """Collocation intervals of a time-domain phase; None: the method's default
+    (``Collocation.time_intervals``). A distance-domain phase's mesh follows the track
+    (``Collocation.intervals``), so it has none of its own."""
     guess: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
     """``sigma -> (states (n_x, k), control (k,))``: the initial guess at any points; for a
     free end it is called with points over ``[start, end_guess]``."""
@@ -175,6 +200,14 @@ class Phase:
             raise ValueError(
                 f"phase {self.name!r}: a time-domain phase carries the distance as a state, "
                 "a distance-domain phase does not"
+            )
+        n = self.intervals
+        if n is not None and (
+            self.domain != "time" or not isinstance(n, int) or isinstance(n, bool) or n < 1
+        ):
+            raise ValueError(
+                f"phase {self.name!r}: intervals must be None or, in a time-domain phase, an "
+                f"integer >= 1, got {n!r}"
             )
 
     def ride_values(self, sigma: np.ndarray, x: np.ndarray) -> dict[str, np.ndarray]:
@@ -202,7 +235,8 @@ class OptimalControlProblem:
     track: ca.Function
     """``(s, p) -> [curvature, banking]`` at race distance ``s``."""
     splits_phase: str
-    """The distance-domain phase whose knots carry the half-lap splits."""
+    """The phase whose half-lap splits are reported: at its knots for a distance-domain phase
+    (its mesh has one on every half-lap mark), else interpolated along its trajectory."""
     start_phase_m: float = 0.0
     """Length of a standing start's time-domain phase [m]; 0 without one."""
 
@@ -226,10 +260,18 @@ def start_phase_length(problem: Problem, requested: float | None = None) -> floa
 
     A standing start's time-domain phase must end on the home straight (the half straight
     from the pursuit line to the bend). A track whose straights are too short for any start
-    phase is named with its geometry; a requested length that does not fit names the option.
+    phase is named with its geometry; a requested length that does not fit names the option
+    (:func:`pursuit`'s ``start_phase_m``).
     """
     v = problem.velodrome
     half = v.straight_length_m / 2
+    if requested is not None and (
+        not isinstance(requested, int | float)
+        or isinstance(requested, bool)
+        or not math.isfinite(requested)
+        or requested <= 0
+    ):
+        raise ValueError(f"pursuit start_phase_m must be a length > 0 m, got {requested!r}")
     if not problem.event.standing_start:
         return default_start_phase_m(problem) if requested is None else requested
     if requested is None and half <= 0:
@@ -242,7 +284,7 @@ def start_phase_length(problem: Problem, requested: float | None = None) -> floa
     start_m = default_start_phase_m(problem) if requested is None else requested
     if not 0 < start_m < half:
         raise ValueError(
-            f"collocation.start_phase_m must be in (0, {half:.2f}) m (on the home straight of "
+            f"pursuit start_phase_m must be in (0, {half:.2f}) m (on the home straight of "
             f"velodrome {v.name!r}: half its {v.straight_length_m:.2f} m straight), "
             f"got {start_m!r}"
         )
@@ -250,11 +292,15 @@ def start_phase_length(problem: Problem, requested: float | None = None) -> floa
 
 
 @cache
-def _rates(fatigue: bool) -> tuple[ca.Function, ca.Function]:
-    """``(x, u, track, p) -> (rate, path)`` in time (x = [s, v, w]) and distance (x = [t, v, w]).
+def rider_rates(fatigue: bool) -> tuple[ca.Function, ca.Function]:
+    """The rider's dynamics in time and in distance, for :attr:`Phase.rate`.
 
-    ``path`` is the pedal force over its limit at the cadence (``<= 0``) and, with
-    ``fatigue``, the power over the blend of that limit and CP by the W' left (``<= 0``).
+    ``(x, u, track, p) -> (rate, path)`` with the pedal force ``u`` [N]: in time
+    ``x = [distance m, speed m/s, W' balance kJ]`` and the rate is ``d/dt``; in distance
+    ``x = [time s, speed m/s, W' balance kJ]`` and the rate is ``d/ds``. ``path`` is the
+    pedal force over its limit at the cadence (``<= 0``) and, with ``fatigue``
+    (``Rider.power_limit_falls_with_w_prime``), the power over the blend of that limit and
+    CP by the W' left (``<= 0``). Built once per ``fatigue`` and reused.
     """
     model = build_model()
     xs, us = ca.SX.sym("x", 3), ca.SX.sym("u")
@@ -283,11 +329,19 @@ def pedal_force_bound(problem: Problem) -> float:
     return PEDAL_FORCE_MARGIN * torque * 2 * math.pi / problem.bike.development_m
 
 
-def _rider_phase(problem: Problem, rate: ca.Function, paths: int, **phase) -> Phase:
-    """A phase ridden by the rider: pedal force from 0 to its bound, every path limit <= 0.
+def rider_phase(problem: Problem, rate: ca.Function, **phase: Any) -> Phase:
+    """A phase pedalled by the rider: pedal force from 0 to its bound, every path limit <= 0.
 
-    ``phase`` gives the rest of the :class:`Phase` (name, domain, states and their bounds...).
+    Parameters
+    ----------
+    problem : Problem
+        The rider and bike (they set the pedal force's bound, :func:`pedal_force_bound`).
+    rate : casadi.Function
+        One of :func:`rider_rates`; its path output's size sets the path bounds.
+    **phase
+        The rest of the :class:`Phase` (name, domain, states and their bounds, ends, guess).
     """
+    paths = rate.size1_out(1)
     return Phase(
         control="pedal_force_n",
         rate=rate,
@@ -299,7 +353,7 @@ def _rider_phase(problem: Problem, rate: ca.Function, paths: int, **phase) -> Ph
     )
 
 
-def _start_phase(problem: Problem, start_m: float, rate: ca.Function, paths: int) -> Phase:
+def _start_phase(problem: Problem, start_m: float, rate: ca.Function) -> Phase:
     """The standing start in time, from rest to ``start_m`` (free duration)."""
     a0 = START_ACCELERATION_MPS2
     w0 = problem.rider.w_prime_j / W_SCALE
@@ -308,10 +362,9 @@ def _start_phase(problem: Problem, start_m: float, rate: ca.Function, paths: int
         states = np.vstack([0.5 * a0 * t**2, a0 * t, np.full_like(t, w0)])
         return states, np.full(t.size, GUESS_FORCE_N[0])
 
-    return _rider_phase(
+    return rider_phase(
         problem,
         rate,
-        paths,
         name="start",
         domain="time",
         states=("distance_m", "speed_mps", "w_prime_balance_kj"),
@@ -328,7 +381,7 @@ def _start_phase(problem: Problem, start_m: float, rate: ca.Function, paths: int
 
 
 def _race_phase(
-    problem: Problem, start_m: float, t_start: float, rate: ca.Function, paths: int, eps: float
+    problem: Problem, start_m: float, t_start: float, rate: ca.Function, eps: float
 ) -> Phase:
     """The race in distance, from ``start_m`` to the finish."""
     w0 = problem.rider.w_prime_j / W_SCALE
@@ -348,10 +401,9 @@ def _race_phase(
         wbal = w0 * (1 - 0.9 * (run / (finish - start_m)))
         return np.vstack([t, v, wbal]), np.full(s.size, GUESS_FORCE_N[1])
 
-    return _rider_phase(
+    return rider_phase(
         problem,
         rate,
-        paths,
         name="race",
         domain="distance",
         states=("time_s", "speed_mps", "w_prime_balance_kj"),
@@ -388,37 +440,40 @@ def _boundary(problem: Problem, start_m: float) -> tuple[Constraint, ...]:
 
 def pursuit(
     problem: Problem,
-    start_phase_m: float | None = None,
+    method: Collocation | None = None,
     *,
-    smoothing: float = 1e-5,
+    start_phase_m: float | None = None,
     track: ca.Function | None = None,
 ) -> OptimalControlProblem:
     """The fastest ride over the event's distance, as an optimal-control problem.
+
+    The default statement builder of :class:`pacing.optimization.PacingOptimizer`.
 
     Parameters
     ----------
     problem : Problem
         Rider, bike, venue and event.
+    method : Collocation, optional
+        The discretisation; the race phase's smoothing weight is its ``smoothing``
+        [s m/N^2] (default :data:`SMOOTHING`).
     start_phase_m : float, optional
-        Length of a standing start's time-domain phase [m]; default
+        Length of a standing start's time-domain phase [m], on the home straight; default
         :func:`default_start_phase_m`. Ignored for a flying start.
-    smoothing : float
-        Weight of the penalty on the pedal force's variation over the race [s m/N^2].
     track : casadi.Function, optional
         ``(s, p) -> [curvature, banking]`` replacing the velodrome's (a straight, say).
     """
+    smoothing = SMOOTHING if method is None else method.smoothing
     track = track if track is not None else build_model().track
     standing = problem.event.standing_start
     start_m = start_phase_length(problem, start_phase_m)
-    f_time, f_dist = _rates(problem.rider.power_limit_falls_with_w_prime)
-    paths = f_dist.size1_out(1)
+    f_time, f_dist = rider_rates(problem.rider.power_limit_falls_with_w_prime)
     phases: tuple[Phase, ...]
     if standing:
-        start = _start_phase(problem, start_m, f_time, paths)
-        race = _race_phase(problem, start_m, start.end_guess, f_dist, paths, smoothing)
+        start = _start_phase(problem, start_m, f_time)
+        race = _race_phase(problem, start_m, start.end_guess, f_dist, smoothing)
         phases = (start, race)
     else:
-        phases = (_race_phase(problem, 0.0, 0.0, f_dist, paths, smoothing),)
+        phases = (_race_phase(problem, 0.0, 0.0, f_dist, smoothing),)
     return OptimalControlProblem(
         problem=problem,
         phases=phases,
@@ -428,3 +483,8 @@ def pursuit(
         splits_phase="race",
         start_phase_m=start_m if standing else 0.0,
     )
+
+
+StatementBuilder = Callable[[Problem, "Collocation"], OptimalControlProblem]
+"""``(problem, method) -> OptimalControlProblem``: how an optimiser states its event
+(:func:`pursuit`, or a :func:`functools.partial` of it with its options)."""

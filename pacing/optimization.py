@@ -1,9 +1,10 @@
 """Optimal pacing: an event's optimal-control statement, transcribed and solved with IPOPT.
 
-The event is stated in :mod:`pacing.ocp` (:func:`pacing.ocp.pursuit`: a time-domain start
-from rest, then the race in distance), transcribed by direct collocation
-(:class:`pacing.collocation.Transcription` on the mesh a :class:`Collocation` describes) and
-solved by IPOPT (:class:`IpoptSettings`). The result is an :class:`OptimalPacing`, a
+The event is stated in :mod:`pacing.ocp` by a statement builder (default
+:func:`pacing.ocp.pursuit`: a time-domain start from rest, then the race in distance),
+transcribed by direct collocation (:class:`pacing.collocation.Transcription` on the mesh a
+:class:`Collocation` describes) and solved by IPOPT (:class:`IpoptSettings`). Nothing here
+knows which event it solves. The result is an :class:`OptimalPacing`, a
 :class:`pacing.ride.Ride` like a simulated ride.
 """
 
@@ -14,20 +15,14 @@ import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
 
 from pacing.collocation import Collocation, Transcription, check_integer, check_number
-from pacing.ocp import (
-    W_SCALE,
-    OptimalControlProblem,
-    default_start_phase_m,
-    pursuit,
-    start_phase_length,
-)
+from pacing.ocp import W_SCALE, OptimalControlProblem, StatementBuilder, pursuit
 from pacing.optimum import DENSE_POINTS, SERIES_KEYS, OptimalPacing, SolverStats, optimal_pacing
 from pacing.problem import Problem
 
@@ -40,7 +35,6 @@ __all__ = [
     "OptimalPacing",
     "PacingOptimizer",
     "SolverStats",
-    "default_start_phase_m",
     "optimize",
 ]
 
@@ -179,12 +173,12 @@ def _run(solver: ca.Function, args: dict[str, Any]) -> dict[str, Any]:
 
 
 class PacingOptimizer:
-    """A built NLP for one race structure, solvable for any parameter values.
+    """A built NLP for one event's structure, solvable for any parameter values.
 
     Building (statement, transcription, IPOPT set-up) is done once; :meth:`solve` can then be
     called for problems that differ in any model parameter (mass, CdA, air, CP, W', gear,
-    geometry), warm-started from the previous solution. A different event distance or lap
-    length needs a new optimiser.
+    geometry), warm-started from the previous solution. A problem whose statement has another
+    structure (another event distance or lap length, say) needs a new optimiser.
     """
 
     def __init__(
@@ -192,6 +186,7 @@ class PacingOptimizer:
         problem: Problem,
         method: Collocation | None = None,
         *,
+        statement: StatementBuilder = pursuit,
         solver: IpoptSettings | None = None,
         verbose: bool = False,
         track: ca.Function | None = None,
@@ -201,21 +196,31 @@ class PacingOptimizer:
         Parameters
         ----------
         problem : Problem
-            The race to optimise; its event and lap length fix the mesh.
+            The race to optimise; with the statement it fixes the mesh.
         method : Collocation, optional
             Discretisation (default ``Collocation()``).
+        statement : callable
+            ``(problem, method) -> OptimalControlProblem``: the event
+            (:data:`pacing.ocp.StatementBuilder`; default :func:`pacing.ocp.pursuit`, whose
+            options pass with :func:`functools.partial`).
         solver : IpoptSettings, optional
             IPOPT's settings (default ``IpoptSettings()``).
         verbose : bool
             Print IPOPT's iterations (the same as ``IpoptSettings(verbose=True)``).
         track : casadi.Function, optional
-            ``(s, p) -> [kappa, beta]`` replacing the velodrome's curvature and banking, for
-            studies on another course (a straight, say); the mesh still follows the
-            velodrome's regions.
+            ``(s, p) -> [kappa, beta]`` replacing the statement's curvature and banking, for
+            studies on another course (a straight, say); a distance phase's mesh still
+            follows the velodrome's regions.
         """
         _check_problem(problem, "PacingOptimizer")
         _check_type(method, Collocation, "method", "PacingOptimizer")
         _check_type(solver, IpoptSettings, "solver", "PacingOptimizer")
+        if not callable(statement):
+            raise TypeError(
+                "PacingOptimizer: statement must be a callable (problem, method) -> "
+                f"pacing.ocp.OptimalControlProblem, got {type(statement).__name__} "
+                f"{statement!r:.60}"
+            )
         t0 = time.perf_counter()
         self.method = method or Collocation()
         settings = solver or IpoptSettings()
@@ -223,10 +228,8 @@ class PacingOptimizer:
             IpoptSettings(**{**settings.__dict__, "verbose": True}) if verbose else settings
         )
         self.track = track
+        self.builder = statement
         self.template = problem
-        self.standing = problem.event.standing_start
-        self.start_m = start_phase_length(problem, self.method.start_phase_m)
-        self.fatigue = problem.rider.power_limit_falls_with_w_prime
         self.statement = self.state(problem)
         self.transcription = Transcription(self.statement, self.method)
         nlp = self.transcription.nlp
@@ -237,21 +240,27 @@ class PacingOptimizer:
         self.build_s = time.perf_counter() - t0
 
     @property
-    def n1(self) -> int:
-        """Intervals of the start phase (0 for a flying start)."""
-        return self.transcription.intervals.get("start", 0)
-
-    @property
-    def n2(self) -> int:
-        """Intervals of the race phase."""
-        return self.transcription.intervals["race"]
+    def intervals(self) -> dict[str, int]:
+        """Collocation intervals of each phase of the statement, by phase name."""
+        return self.transcription.intervals
 
     def state(self, problem: Problem) -> OptimalControlProblem:
         """The optimal-control statement this optimiser solves, for ``problem``."""
-        return pursuit(problem, self.start_m, smoothing=self.method.smoothing, track=self.track)
+        statement = self.builder(problem, self.method)
+        if not isinstance(statement, OptimalControlProblem):
+            raise TypeError(
+                "PacingOptimizer: the statement builder must return a "
+                f"pacing.ocp.OptimalControlProblem, got {type(statement).__name__}"
+            )
+        return statement if self.track is None else replace(statement, track=self.track)
 
     def check_compatible(self, problem: Problem) -> None:
-        """Raise ValueError if ``problem`` needs a different mesh than this optimiser's."""
+        """Raise ValueError if ``problem`` needs a different NLP than this optimiser's.
+
+        The NLP is fixed by the event, the lap length (the distance mesh) and the power-limit
+        model (the path constraints); the statement for ``problem`` must also be buildable
+        (its own checks raise, naming the option) and have the same phases.
+        """
         t, p = self.template, problem
         same = (
             t.event == p.event
@@ -263,10 +272,14 @@ class PacingOptimizer:
                 "this optimiser was built for another event, lap length or power-limit model; "
                 "build a new PacingOptimizer"
             )
-        if p.event.standing_start and self.start_m >= p.velodrome.straight_length_m / 2:
+        try:
+            statement = self.state(p)
+        except ValueError as exc:
+            raise ValueError(f"{exc}; build a new PacingOptimizer") from None
+        if _structure(statement) != _structure(self.statement):
             raise ValueError(
-                f"the start phase ({self.start_m:g} m) no longer lies on the home straight "
-                f"({p.velodrome.straight_length_m / 2:.2f} m); build a new PacingOptimizer"
+                "the statement for this problem has other phases than this optimiser's; "
+                "build a new PacingOptimizer"
             )
 
     def solve(self, problem: Problem | None = None, *, warm_start: bool = True) -> OptimalPacing:
@@ -311,14 +324,23 @@ class PacingOptimizer:
         )
 
 
+def _structure(statement: OptimalControlProblem) -> tuple:
+    """What of a statement fixes its NLP's shape: each phase's domain, states and mesh."""
+    return tuple(
+        (ph.name, ph.domain, ph.states, ph.end is None, ph.intervals, ph.start, ph.end)
+        for ph in statement.phases
+    )
+
+
 def optimize(
     problem: Problem,
     method: Collocation | None = None,
     *,
+    statement: StatementBuilder = pursuit,
     solver: IpoptSettings | None = None,
     verbose: bool = False,
 ) -> OptimalPacing:
-    """Find the pacing that finishes ``problem``'s event soonest.
+    """Find the optimal pacing of ``problem``'s event (by default the soonest finish).
 
     Parameters
     ----------
@@ -326,6 +348,8 @@ def optimize(
         Rider, bike, venue and event.
     method : Collocation, optional
         Discretisation (default :class:`Collocation()`).
+    statement : callable
+        ``(problem, method) -> OptimalControlProblem`` (default :func:`pacing.ocp.pursuit`).
     solver : IpoptSettings, optional
         IPOPT's settings (default :class:`IpoptSettings()`).
     verbose : bool
@@ -346,4 +370,6 @@ def optimize(
         If Ctrl-C stopped the solve.
     """
     _check_problem(problem, "optimize")
-    return PacingOptimizer(problem, method, solver=solver, verbose=verbose).solve()
+    return PacingOptimizer(
+        problem, method, statement=statement, solver=solver, verbose=verbose
+    ).solve()

@@ -16,9 +16,10 @@ import casadi as ca
 import numpy as np
 
 from pacing.collocation import PhaseTrajectory, Transcription
+from pacing.integrate import hermite_crossing
 from pacing.model import AUX_NAMES, build_model
 from pacing.ocp import OptimalControlProblem
-from pacing.ride import Ride, Split, jsonable, laps_from_splits, slip_intervals, slip_message
+from pacing.ride import Ride, Split, jsonable, laps_from_splits, slip_check
 
 __all__ = ["DENSE_POINTS", "SERIES_KEYS", "OptimalPacing", "SolverStats", "optimal_pacing"]
 
@@ -37,6 +38,10 @@ SERIES_KEYS = (
     "power_limit_w",
 )
 """Series written by :meth:`OptimalPacing.to_dict` and ``pacing optimize --csv``."""
+
+REST_SPEED_MPS = 1e-6
+"""Below this speed [m/s] a sample of the optimum is at rest: the boundary conditions hold
+the speed at the gun to about 1e-12 m/s, and the first sample after it moves at > 1e-2 m/s."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,9 @@ class OptimalPacing(Ride):
     """
 
     solver: SolverStats
+    finish_distance_m: float
+    """Race distance at the finish [m]: the event's distance for a race over a distance, the
+    distance covered for a time-limited event (the end of the statement's last phase)."""
     start_phase_m: float = 0.0
     """Length of the time-domain start phase [m] (0 for a flying start)."""
     nodes: Mapping[str, np.ndarray] = field(default_factory=dict, repr=False)
@@ -103,7 +111,8 @@ class OptimalPacing(Ride):
         return {
             **super().summary(),
             "mean_power_w": float(np.trapezoid(p, t) / self.finish_time_s),
-            "mean_speed_kmh": self.problem.event.distance_m / self.finish_time_s * 3.6,
+            "finish_distance_m": self.finish_distance_m,
+            "mean_speed_kmh": self.finish_distance_m / self.finish_time_s * 3.6,
             "peak_power_w": float(p[peak]),
             "peak_time_s": float(t[peak]),
             "peak_cadence_rpm": float(s["cadence_rpm"][peak]),
@@ -118,39 +127,58 @@ class OptimalPacing(Ride):
         Within each interval the states are the collocation polynomials, sampled at
         :data:`DENSE_POINTS` points per interval, and the pedal force is the polynomial
         through its collocation values and the previous interval's last one.
+
+        At rest (a standing start's gun, speed below :data:`REST_SPEED_MPS`) the power
+        ``P = F v`` is 0 whatever the pedal force: it says nothing of the force the optimum
+        applies there. A simulator reads a power command at rest as a force: any ``P > 0``
+        is more than the pedalling limit (0 W at 0 rpm), so the limit's force, and ``P = 0``
+        no force (:attr:`pacing.model.Model.pedal_force`). Which of the two a replay got
+        would hang on the sign of a round-off speed of 1e-37 m/s. So the samples at rest
+        take the power of the first sample that moves, held back to their time: the replay
+        then starts on the pedalling limit, as the optimum does (its pedal force at the gun
+        is the limit's, which no power at rest can state otherwise). Where the optimum
+        moves, its power is unchanged.
         """
-        return self.series["time_s"], self.series["power_w"]
+        t, p = self.series["time_s"], np.array(self.series["power_w"], dtype=float)
+        moving = np.flatnonzero(np.abs(self.series["speed_com_mps"]) >= REST_SPEED_MPS)
+        if moving.size and moving[0] > 0:
+            p[: moving[0]] = p[moving[0]]
+        return t, p
 
     def series_table(self) -> dict[str, np.ndarray]:
         """The series :meth:`to_dict` and ``pacing optimize --csv`` write (:data:`SERIES_KEYS`)."""
         return {k: self.series[k] for k in SERIES_KEYS}
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary: finish time, lap splits, series and solver status."""
+        """JSON-ready data: :meth:`Ride.to_dict`'s, its ``summary`` and the ``solver``.
+
+        The keys of :meth:`summary` (so ``finish_time_s``), ``splits``, ``half_lap_splits``,
+        ``schedule`` and ``series`` (:meth:`series_table`) as for every ride, plus
+        ``summary`` (the same headline figures as one entry) and ``solver`` (IPOPT's status,
+        iterations and wall times).
+        """
         s = self.solver
-        return jsonable(
+        document = self.document(self.series_table())
+        document["summary"] = jsonable(self.summary())
+        document["solver"] = jsonable(
             {
-                "problem": self.problem.name,
-                "finish_time_s": self.finish_time_s,
-                "summary": self.summary(),
-                "splits": [
-                    {"distance_m": x.distance_m, "time_s": x.time_s} for x in self.lap_splits
-                ],
-                "half_lap_splits": [
-                    {"distance_m": x.distance_m, "time_s": x.time_s} for x in self.splits
-                ],
-                "schedule": self.lap_table(),
-                "series": self.series_table(),
-                "solver": {
-                    "status": s.status,
-                    "success": s.success,
-                    "iterations": s.iterations,
-                    "wall_s": s.wall_s,
-                    "build_s": s.build_s,
-                    "solve_s": s.solve_s,
-                },
-                "warnings": list(self.warnings),
+                "status": s.status,
+                "success": s.success,
+                "iterations": s.iterations,
+                "wall_s": s.wall_s,
+                "build_s": s.build_s,
+                "solve_s": s.solve_s,
             }
+        )
+        return document
+
+    def file_comments(self) -> tuple[str, ...]:
+        """:meth:`Ride.file_comments` and the solver's status."""
+        s = self.solver
+        return (
+            *super().file_comments(),
+            f"IPOPT {s.status} after {s.iterations} iterations "
+            f"(build {s.build_s:.2f} s, solve {s.solve_s:.2f} s)",
         )
 
 
@@ -206,15 +234,43 @@ def _quantities(
     }
 
 
-def _splits(tr: Transcription, statement: OptimalControlProblem, x, pvec) -> tuple:
-    """The half-lap and lap splits: knots of the splits phase, so mesh values."""
+def _splits(tr: Transcription, statement: OptimalControlProblem, x, pvec, series) -> tuple:
+    """The half-lap and lap splits of the statement's splits phase.
+
+    A distance-domain phase has a knot on every half-lap mark: the splits are those knots'
+    times (mesh values). Otherwise they are where the dense ``series`` crosses the marks.
+    """
     pm = next(pm for pm in tr.phases if pm.phase.name == statement.splits_phase)
-    traj = next(t for t in tr.nodes(x, pvec) if t.phase.name == pm.phase.name)
+    if pm.mesh is None:
+        return _crossed_splits(series, statement.problem.velodrome.lap_length_m)
     knots = tr.knots(pm, pvec)
-    times = traj.phase.ride_values(knots, tr.unpack(x)[f"{pm.phase.name}.X"])["time_s"]
+    times = pm.phase.ride_values(knots, tr.unpack(x)[f"{pm.phase.name}.X"])["time_s"]
     return tuple(
         Split(float(knots[i]), float(times[i]), flag)
         for i, flag in zip(pm.mesh.lap_marks, pm.mesh.lap_flags, strict=True)
+    )
+
+
+def _crossed_splits(series: dict[str, np.ndarray], lap_length_m: float) -> tuple[Split, ...]:
+    """Every half-lap mark the ride crosses, at the crossing of its dense series.
+
+    Between two samples the distance is the cubic Hermite interpolant in time with the
+    wheel speed as its slope (``ds/dt = v_wheel``), as in the simulator's crossings.
+    """
+    t, s, vw = series["time_s"], series["distance_m"], series["speed_wheel_mps"]
+    half = lap_length_m / 2
+    count = int(np.floor(s[-1] / half + 1e-9))
+    marks = half * np.arange(1, count + 1)
+    marks = marks[marks > s[0]]
+    if marks.size == 0:
+        return ()
+    k = np.clip(np.searchsorted(s, marks, side="left") - 1, 0, s.size - 2)
+    h = t[k + 1] - t[k]
+    tau = hermite_crossing(marks, h, s[k], s[k + 1], vw[k], vw[k + 1])
+    times = t[k] + tau * h
+    return tuple(
+        Split(float(m), float(ts), round(m / half) % 2 == 0)
+        for m, ts in zip(marks, times, strict=True)
     )
 
 
@@ -222,6 +278,9 @@ def optimal_pacing(
     tr: Transcription, statement: OptimalControlProblem, raw: dict, stats: SolverStats
 ) -> OptimalPacing:
     """The ride a solved transcription describes (warns if the solve failed or tyres slip).
+
+    The finish is the end of the statement's last phase: its time and the distance covered
+    (the event's distance for a race over a distance).
 
     Parameters
     ----------
@@ -238,31 +297,31 @@ def optimal_pacing(
     nodes = _quantities(_join(tr.nodes(raw["x"], pvec), linked=True), statement.track, pvec)
     dense = _join(tr.dense(raw["x"], pvec, DENSE_POINTS), linked=False)
     series = _quantities(dense, statement.track, pvec, clip=True)
-    splits = _splits(tr, statement, raw["x"], pvec)
-    finish = float(nodes["time_s"][-1])
-    found = []
+    splits = _splits(tr, statement, raw["x"], pvec, series)
+    finish, finish_m = float(nodes["time_s"][-1]), float(nodes["distance_m"][-1])
+    found = [] if stats.success else [f"solver did not converge: {stats.status}"]
+    friction = problem.bike.lateral_friction
+    _, slip_warning = slip_check(nodes["distance_m"], nodes["slip_ratio"], friction)
+    found.extend(slip_warning)
     if not stats.success:
-        found.append(f"solver did not converge: {stats.status}")
         warnings.warn(
             f"optimisation failed ({stats.status}); the result is the last iterate",
             RuntimeWarning,
             stacklevel=3,
         )
-    friction = problem.bike.lateral_friction
-    slip = slip_intervals(nodes["distance_m"], nodes["slip_ratio"], friction)
-    if slip:
-        found.append(slip_message(slip, friction))
-        warnings.warn(found[-1], RuntimeWarning, stacklevel=3)
+    for message in slip_warning:
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
     t, p = series["time_s"], series["power_w"]
     work = np.concatenate([[0.0], np.cumsum(np.diff(t) * (p[1:] + p[:-1]) / 2)])
     return OptimalPacing(
         problem=problem,
         finish_time_s=finish,
         splits=splits,
-        laps=laps_from_splits(splits, t, work, finish=(problem.event.distance_m, finish)),
+        laps=laps_from_splits(splits, t, work, finish=(finish_m, finish)),
         series=series,
         warnings=tuple(found),
         solver=stats,
+        finish_distance_m=finish_m,
         start_phase_m=statement.start_phase_m,
         nodes=nodes,
         raw=raw,

@@ -41,6 +41,7 @@ __all__ = [
     "jsonable",
     "laps_from_splits",
     "reached_text",
+    "slip_check",
     "slip_intervals",
     "slip_message",
 ]
@@ -203,6 +204,18 @@ def slip_message(slip: Sequence[SlipInterval], friction: float) -> str:
     if len(slip) > 1:
         message += f" ({len(slip)} stretches, worst at s = {worst.peak_at_m:.0f} m)"
     return message
+
+
+def slip_check(
+    distance_m: np.ndarray, ratio: np.ndarray, friction: float
+) -> tuple[tuple[SlipInterval, ...], tuple[str, ...]]:
+    """Where the tyres slip and the warning to give: ``(intervals, ())`` or with one message.
+
+    :func:`slip_intervals` and, if there are any, :func:`slip_message`; the caller warns with
+    the message (a ``RuntimeWarning``) along with its ride's other warnings.
+    """
+    slip = slip_intervals(distance_m, ratio, friction)
+    return slip, (slip_message(slip, friction),) if slip else ()
 
 
 def laps_from_splits(

@@ -87,8 +87,7 @@ from pacing.ride import (
     WPrimeMinimum,
     jsonable,
     laps_from_splits,
-    slip_intervals,
-    slip_message,
+    slip_check,
 )
 
 __all__ = [
@@ -387,9 +386,8 @@ def _result(problem, source, grid, end, finished, backend, dt, paper, jit, tau_m
             "the power it is given, clipped only by the fresh pedalling limit"
         )
     friction = problem.bike.lateral_friction
-    slip = slip_intervals(series["distance_m"], series["slip_ratio"], friction)
-    if slip:
-        found.append(slip_message(slip, friction))
+    slip, slip_warning = slip_check(series["distance_m"], series["slip_ratio"], friction)
+    found.extend(slip_warning)
     splits, kilometres = splits_of(grid, problem.velodrome.lap_length_m, end, finished)
     t, applied = series["time_s"], series["power_w"]
     work = np.concatenate([[0.0], np.cumsum(0.5 * (applied[1:] + applied[:-1]) * np.diff(t))])

@@ -3,12 +3,14 @@
 import dataclasses
 import math
 import signal
+from functools import partial
 
 import casadi as ca
 import numpy as np
 import pytest
 
 from pacing import physics
+from pacing.ocp import pursuit
 from pacing.optimization import Collocation, IpoptSettings, PacingOptimizer, optimize
 from pacing.problem import Event, Problem, Rider
 from pacing.velodrome import Velodrome
@@ -172,7 +174,7 @@ def test_lap_schedule(default_result):
         ({"scheme": "euler"}, "collocation.scheme must be 'radau' or 'legendre'"),
         ({"smoothing": -1.0}, "collocation.smoothing"),
         ({"first_lap_refinement": 0.5}, "collocation.first_lap_refinement"),
-        ({"start_phase_m": "10"}, "collocation.start_phase_m must be a length"),
+        ({"time_intervals": 1}, r"collocation.time_intervals must be in \[2, 20000\]"),
     ],
 )
 def test_bad_collocation(kwargs, message):
@@ -195,8 +197,11 @@ def test_bad_ipopt_settings(kwargs, message):
 
 
 def test_start_phase_must_lie_on_home_straight():
-    with pytest.raises(ValueError, match="on the home straight"):
-        PacingOptimizer(Problem(), Collocation(start_phase_m=30.0))
+    # The length is the pursuit statement's option, and the message names it.
+    with pytest.raises(ValueError, match=r"pursuit start_phase_m must be in .* home straight"):
+        PacingOptimizer(Problem(), statement=partial(pursuit, start_phase_m=30.0))
+    with pytest.raises(ValueError, match="pursuit start_phase_m must be a length > 0 m"):
+        pursuit(Problem(), start_phase_m="10")
 
 
 def test_replayed_optimum_finishes_at_the_optimisers_time(default_result):

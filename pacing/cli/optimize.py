@@ -95,13 +95,12 @@ def _print_summary(result) -> None:
 
 def _write_outputs(args, result) -> None:
     """``--json`` (the result), ``--csv`` (the optimal trajectory) and ``--plot``."""
-    from pacing.io.results import write_json, write_series_csv
-    from pacing.optimization import SERIES_KEYS
+    from pacing.io.results import write_ride_csv, write_ride_json
 
     write_outputs(
         args,
-        json=lambda path: write_json(path, result.to_dict()),
-        csv=lambda path: write_series_csv(path, {k: result.series[k] for k in SERIES_KEYS}),
+        json=lambda path: write_ride_json(path, result),
+        csv=lambda path: write_ride_csv(path, result),
         plot=figure_writer("ride_figure", result),
     )
 
