@@ -332,3 +332,102 @@ def test_ctrl_c_during_the_solve_raises_keyboard_interrupt():
     optimizer.solver = ca.nlpsol("again", "ipopt", optimizer.transcription.nlp, options)
     callback.at = -1
     assert optimizer.solve(warm_start=False).success
+
+
+# --------------------------------------------------------------------------------------------
+# Another event through the public statement API: as far as possible in 40 s from rest
+
+FORTY_S = 40.0
+
+
+def forty_seconds(problem, method):
+    """Ride as far as possible in 40 s from a standing start: one time-domain phase of fixed
+    duration, the distance a state, the objective minus the distance at the end."""
+    from pacing.model import build_model
+    from pacing.ocp import (
+        MAX_SPEED_MPS,
+        W_SCALE,
+        Constraint,
+        OptimalControlProblem,
+        rider_phase,
+        rider_rates,
+    )
+
+    rate, _ = rider_rates(problem.rider.power_limit_falls_with_w_prime)
+    w0 = problem.rider.w_prime_j / W_SCALE
+
+    def guess(t):
+        v = 14.0 * (1 - np.exp(-t / 8.0))
+        s = 14.0 * (t - 8.0 * (1 - np.exp(-t / 8.0)))
+        return np.vstack([s, v, w0 * (1 - 0.5 * t / FORTY_S)]), np.full(t.size, 100.0)
+
+    ride = rider_phase(
+        problem,
+        rate,
+        name="ride",
+        domain="time",
+        states=("distance_m", "speed_mps", "w_prime_balance_kj"),
+        state_lower=(0.0, 0.0, 0.0),
+        state_upper=(FORTY_S * MAX_SPEED_MPS, MAX_SPEED_MPS, 1.01 * w0),
+        start=0.0,
+        end=FORTY_S,
+        distance_state=0,
+        grading=4.0,
+        intervals=method.intervals,  # 0.25 s each at the default: the replay agrees to 2 cm
+        guess=guess,
+    )
+    at_rest = Constraint(
+        "initial", lambda e, q: e["ride"].x0 - ca.vertcat(0, 0, q["w_prime_j"] / W_SCALE)
+    )
+    return OptimalControlProblem(
+        problem=problem,
+        phases=(ride,),
+        boundary=(at_rest,),
+        objective=lambda e, q: -e["ride"].xf[0],
+        track=build_model().track,
+        splits_phase="ride",
+    )
+
+
+@pytest.fixture(scope="module")
+def forty():
+    return PacingOptimizer(Problem(), statement=forty_seconds).solve()
+
+
+def test_time_limited_event_beats_the_pursuits_first_40_s(forty, default_result):
+    assert forty.success, forty.solver.status
+    assert forty.finish_time_s == pytest.approx(FORTY_S, abs=1e-9)  # sum of the mesh shares
+    # The pursuit's first 40 s are a feasible ride for this event (W' never below 0), so
+    # the optimum for it goes at least as far; it saves nothing for later, so farther.
+    s = default_result.series
+    pursuit_at_40 = np.interp(FORTY_S, s["time_s"], s["distance_m"])
+    assert forty.finish_distance_m > pursuit_at_40
+    n = forty.nodes
+    assert n["w_prime_balance_j"].min() > -1e-3  # IPOPT's bound tolerance is 1e-8 kJ
+    assert np.all(n["power_w"] <= n["power_limit_w"] * (1 + 1e-6) + 1e-6)
+    assert n["power_w"].min() > -1e-6
+    # W' left at the end could have bought distance: the optimum spends it all.
+    assert n["w_prime_balance_j"][-1] < 0.01 * Problem().rider.w_prime_j
+
+
+def test_time_limited_event_replays_to_the_same_distance(forty):
+    from pacing.profile import PowerProfile
+    from pacing.simulation import simulate
+
+    t, p = forty.power_against_time()
+    # After 40 s the rider rides on at CP to the line (only the first 40 s are compared).
+    cp = Problem().rider.cp_w
+    profile = PowerProfile.from_points(np.append(t, [t[-1] + 1e-3, 600.0]), [*p, cp, cp])
+    replay = simulate(Problem(), profile, dt=0.005)
+    reached = np.interp(FORTY_S, replay.series["time_s"], replay.series["distance_m"])
+    # Two discretisations of one model: measured 1.3 cm at 160 intervals of 0.25 s (4 cm
+    # of 0.5 s cost 12 cm), so 10 cm, a tenth of the distance covered in 10 ms, is a check.
+    assert reached == pytest.approx(forty.finish_distance_m, abs=0.1)
+    # The splits, crossed on the optimum's own trajectory, against the replay's.
+    assert forty.splits and all(sp.distance_m < forty.finish_distance_m for sp in forty.splits)
+    for ours, theirs in zip(forty.splits, replay.splits, strict=False):
+        assert theirs.distance_m == pytest.approx(ours.distance_m)
+        assert abs(theirs.time_s - ours.time_s) < 0.01
+    # Laps end at the whole-lap splits and at the finish (a part lap).
+    assert forty.laps[-1].time_s == forty.finish_time_s
+    assert forty.laps[-1].distance_m == pytest.approx(forty.finish_distance_m)
