@@ -146,8 +146,14 @@ class OptimalPacing(Ride):
         return t, p
 
     def series_table(self) -> dict[str, np.ndarray]:
-        """The series :meth:`to_dict` and ``pacing optimize --csv`` write (:data:`SERIES_KEYS`)."""
-        return {k: self.series[k] for k in SERIES_KEYS}
+        """The series :meth:`to_dict` and ``pacing optimize --csv`` write (:data:`SERIES_KEYS`).
+
+        ``power_w`` is the plan to ride, :meth:`power_against_time`'s (at the gun, the first
+        moving sample's power), so that the written plan replays as the optimum does.
+        """
+        table = {k: self.series[k] for k in SERIES_KEYS}
+        table["power_w"] = self.power_against_time()[1]
+        return table
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready data: :meth:`Ride.to_dict`'s, its ``summary`` and the ``solver``.

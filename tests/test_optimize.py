@@ -431,3 +431,30 @@ def test_time_limited_event_replays_to_the_same_distance(forty):
     # Laps end at the whole-lap splits and at the finish (a part lap).
     assert forty.laps[-1].time_s == forty.finish_time_s
     assert forty.laps[-1].distance_m == pytest.approx(forty.finish_distance_m)
+
+
+def test_power_at_the_gun_is_the_first_moving_samples(default_result):
+    # At rest P = F v is 0 for any force (0 to within 1e-37 W here, of either sign); the
+    # exported profile holds the first moving sample's power back to the gun, so a replay
+    # starts on the pedalling limit whatever the sign of that round-off.
+    s = default_result.series
+    assert abs(s["speed_com_mps"][0]) < 1e-9 and s["power_w"][0] < 1e-6
+    t, p = default_result.power_against_time()
+    assert s["speed_com_mps"][1] > 1e-3 and p[0] == p[1] == s["power_w"][1] > 0
+    np.testing.assert_array_equal(p[1:], s["power_w"][1:])
+    np.testing.assert_array_equal(t, s["time_s"])
+
+
+def test_plan_csv_reads_back_as_a_power_file(default_result, tmp_path):
+    from pacing.io.power import read_power_file
+    from pacing.io.results import write_ride_csv
+    from pacing.optimum import SERIES_KEYS
+
+    path = write_ride_csv(tmp_path / "plan.csv", default_result)
+    lines = path.read_text().splitlines()
+    comments = [line for line in lines if line.startswith("#")]
+    assert comments and "OptimalPacing" in comments[0] and "Solve_Succeeded" in comments[1]
+    assert lines[len(comments)].split(",") == list(SERIES_KEYS)
+    profile = read_power_file(path)
+    # The plan to ride, to the file's 10 significant digits.
+    np.testing.assert_allclose(profile.power_w, default_result.power_against_time()[1], rtol=1e-9)
