@@ -19,11 +19,11 @@ import numpy as np
 from _timing import REPEATS, clock, once  # benchmarks/_timing.py
 
 from pacing import sensitivity as sens
-from pacing import simulate as sim
-from pacing.io.power import PowerProfile
+from pacing import simulation as sim
 from pacing.model import parameter_vector
 from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Problem
+from pacing.profile import PowerProfile
 from pacing.sensitivity import GRADIENT_DT_S
 
 # The finite differences move a Problem's fields as the tests do (tests/test_sensitivity.py).

@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 from _timing import clock, once  # benchmarks/_timing.py
 
-from pacing import simulate as sim
+from pacing import simulation as sim
 from pacing.energy import w_prime_balance_differential, w_prime_balance_integral
 from pacing.model import build_model, parameter_vector
 from pacing.problem import Problem

@@ -202,7 +202,7 @@ def test_start_phase_must_lie_on_home_straight():
 def test_replayed_optimum_finishes_at_the_optimisers_time(default_result):
     # Consistency: the optimal power against time, ridden by the independent time-domain
     # simulator (RK4, 0.005 s), finishes where the optimiser said and keeps W' >= -1 J.
-    from pacing.io.power import PowerProfile
+    from pacing.profile import PowerProfile
     from pacing.simulation import simulate
 
     t, p = default_result.power_against_time()
@@ -221,7 +221,7 @@ def test_replayed_optimum_finishes_at_the_optimisers_time(default_result):
 def test_even_pacing_after_the_start_is_slower(default_result):
     # The optimum beats a plausible alternative: the optimal start, then the constant power
     # that empties W' exactly at the line (found by bisection on the replay).
-    from pacing.io.power import PowerProfile
+    from pacing.profile import PowerProfile
     from pacing.simulation import simulate
 
     t, p = default_result.power_against_time()

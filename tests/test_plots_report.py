@@ -232,7 +232,7 @@ def test_schedule_of_any_ride_is_its_lap_table_at_the_half_lap_marks(which, requ
     assert [r["cumulative_s"] for r in rows] == [s.time_s for s in result.splits]
     for mine, theirs in zip(rows, own, strict=True):
         assert {k: mine[k] for k in theirs} == pytest.approx(theirs, nan_ok=True)
-        assert mine["half_lap_speed_kmh"] == pytest.approx(3.6 * 125.0 / mine["half_lap_s"])
+        assert mine["mean_speed_kmh"] == pytest.approx(3.6 * 125.0 / mine["half_lap_s"])
     # Whole laps carry the lap time of the ride's own laps; half laps none.
     whole = [r["lap_s"] for r in rows if r["half_lap"] % 2 == 0]
     assert whole == pytest.approx([lap.lap_time_s for lap in result.laps], abs=1e-9)

@@ -15,11 +15,11 @@ from fitdecode.utils import compute_crc
 from pacing.io.power import (
     POWER_COLUMNS,
     TIME_COLUMNS,
-    PowerProfile,
     read_csv,
     read_fit,
     read_power_file,
 )
+from pacing.profile import PowerProfile
 
 DATA = Path(__file__).resolve().parent / "data"
 FIT_DIR = DATA / "fit"

@@ -34,9 +34,9 @@ import math
 import numpy as np
 import pytest
 
-from pacing.io.power import PowerProfile
 from pacing.optimization import Collocation, PacingOptimizer
 from pacing.problem import Environment, Problem, Rider
+from pacing.profile import PowerProfile
 from pacing.sensitivity import (
     GRADIENT_DT_S,
     SensitivityReport,

@@ -17,10 +17,11 @@ import pytest
 
 from pacing import cli, physics
 from pacing.energy import TauModel
-from pacing.io.power import PowerProfile, read_csv, read_fit
+from pacing.io.power import read_csv, read_fit
 from pacing.io.results import write_ride_csv
 from pacing.model import PARAMETER_NAMES, parameter_vector
 from pacing.problem import Bike, Event, GenericProfile, Problem
+from pacing.profile import PowerProfile
 from pacing.simulation import (
     RECORD_NAMES,
     RK4_DT_S,

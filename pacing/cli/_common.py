@@ -68,10 +68,10 @@ def one_line(text: object) -> str:
 
 
 def clock(seconds: float | None, decimals: int = 3) -> str:
-    """``m:ss.sss`` for a time in seconds (see :func:`pacing.io.results.clock`)."""
-    from pacing.io.results import clock as io_clock
+    """``m:ss.sss`` for a time in seconds: :func:`pacing.ride.clock`, imported on first use."""
+    from pacing.ride import clock as ride_clock
 
-    return io_clock(seconds, decimals)
+    return ride_clock(seconds, decimals)
 
 
 def unfinished_ride(result, hint: str):
@@ -188,11 +188,11 @@ def figure_writer(figure: str, *inputs):
 
 def print_finish(ride) -> None:
     """Print the finish time, or how far the ride got and when (a :class:`pacing.ride.Ride`)."""
+    from pacing.ride import clock, reached_text
+
     if ride.finished:
         print(f"  finish {clock(ride.finish_time_s)} ({ride.finish_time_s:.3f} s)")
     else:
-        from pacing.ride import reached_text
-
         reached = reached_text(ride.distance_reached_m, ride.distance_m)
         print(f"  not finished: {reached} at {ride.time_reached_s:.1f} s")
 

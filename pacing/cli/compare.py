@@ -9,7 +9,6 @@ import numbers
 from pacing.cli._common import (
     CommandError,
     add_output_options,
-    clock,
     figure_writer,
     write_outputs,
 )
@@ -94,6 +93,8 @@ def _print_solves(result) -> None:
 
 def _print_laps(result) -> None:
     """Lap and cumulative times of both scenarios side by side, with their differences."""
+    from pacing.ride import clock
+
     widths = (5, 10, 10, 10, 9, 12, 12, 9)
     print(_row(("lap", "distance", "base", "other", "diff", "base", "other", "diff"), widths))
     print(_row(("", "[m]", "lap [s]", "lap [s]", "[s]", "cum.", "cum.", "[s]"), widths))
@@ -113,6 +114,8 @@ def _print_laps(result) -> None:
 
 def _print_finish(result) -> None:
     """Both finish times and the difference, in seconds and per cent of the base's."""
+    from pacing.ride import clock
+
     diff = result.finish_difference_s
     print(
         f"  finish: base {clock(result.base.finish_time_s)}, other "

@@ -8,7 +8,6 @@ from pacing.cli._common import (
     CommandError,
     add_power_options,
     add_problem_options,
-    clock,
     print_finish,
     read_power,
     unfinished_ride,
@@ -21,6 +20,7 @@ def run(args) -> int:
     from pacing.io.problems import load_problem
     from pacing.io.splits import read_splits
     from pacing.report import render_analysis, write_report
+    from pacing.ride import clock
 
     problem = load_problem(args.problem, args.overrides)
     power = None

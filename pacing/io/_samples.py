@@ -1,4 +1,4 @@
-"""What the power-file readers share: physical bounds, gaps and sampling, file access.
+"""What the power-file readers share: physical bounds, gaps and sampling, paths.
 
 A private module of :mod:`pacing.io`: its names are public to the readers, not to users.
 """
@@ -146,18 +146,6 @@ def as_path(function: str, path) -> Path:
             f"got {type(path).__name__} {path!r}"
         )
     return Path(path)
-
-
-def read_bytes(path: Path) -> bytes:
-    """The file's bytes; a ValueError naming it if it cannot be read."""
-    try:
-        return path.read_bytes()
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise ValueError(f"{path} is a directory, not a power file") from None
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot be read ({exc.strerror or exc})") from None
 
 
 # --------------------------------------------------------------------------------------------

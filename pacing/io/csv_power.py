@@ -9,13 +9,13 @@ import re
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pacing.io._files import read_bytes
 from pacing.io._samples import (
     FIT_MAGIC,
     Bounds,
     as_path,
     finish_profile,
     power_bounds,
-    read_bytes,
     warn_all,
 )
 from pacing.profile import (

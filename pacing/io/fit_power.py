@@ -13,13 +13,13 @@ from pathlib import Path
 import fitdecode
 import numpy as np
 
+from pacing.io._files import read_bytes
 from pacing.io._samples import (
     FIT_MAGIC,
     Bounds,
     as_path,
     finish_profile,
     power_bounds,
-    read_bytes,
     warn_all,
 )
 from pacing.profile import (

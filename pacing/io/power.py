@@ -30,12 +30,12 @@ from __future__ import annotations
 
 import os
 
+from pacing.io._files import read_bytes
 from pacing.io._samples import (
     GAP_MEDIAN_FACTOR,
     GAP_MIN_S,
     as_path,
     power_bounds,
-    read_bytes,
     warn_all,
 )
 from pacing.io.csv_power import POWER_COLUMNS, TIME_COLUMNS, _read_csv, read_csv
@@ -51,7 +51,6 @@ __all__ = [
     "GAP_MIN_S",
     "POWER_COLUMNS",
     "TIME_COLUMNS",
-    "PowerProfile",
     "read_csv",
     "read_fit",
     "read_power_file",

@@ -23,7 +23,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from pacing.problem import SECTIONS, GenericProfile, Problem, field_names
+from pacing.io._files import read_text
+from pacing.problem import SECTIONS, Problem, field_names
 from pacing.velodrome import Velodrome
 
 REQUIRED_SECTIONS = ("rider", "bike", "environment", "velodrome", "event")
@@ -92,12 +93,7 @@ def _loads(text: str) -> dict[str, Any]:
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: cannot be read as a TOML text file ({exc})") from None
+    text = read_text(path, "TOML text file")
     try:
         return _loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -398,7 +394,6 @@ def load_problem(
 
 __all__ = [
     "DEFAULT_PROBLEM",
-    "GenericProfile",
     "apply_overrides",
     "builtin_problems",
     "builtin_velodromes",

@@ -20,13 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from pacing.ride import Ride, check_series, clock, jsonable
+from pacing.ride import Ride, check_series, jsonable
 
 __all__ = [
-    "check_series",
-    "clock",
-    "jsonable",
-    "result_document",
     "write_json",
     "write_ride_csv",
     "write_ride_json",
@@ -34,43 +30,8 @@ __all__ = [
 ]
 
 
-def result_document(
-    summary: Mapping[str, Any],
-    series: Mapping[str, Any],
-    splits: Sequence[Mapping[str, Any]],
-) -> dict[str, Any]:
-    """One JSON-ready document: the summary's keys, ``splits`` and ``series``.
-
-    Parameters
-    ----------
-    summary : mapping
-        Scalar results and other JSON-able values (must not use the keys ``splits`` or
-        ``series``).
-    series : mapping of str to 1-D array_like
-        Equal-length time series, keyed by name with unit (``time_s``, ``power_w``).
-    splits : sequence of mappings
-        Each with at least ``distance_m`` [m] and ``time_s`` [s].
-
-    Returns
-    -------
-    dict
-        ``{**summary, "splits": [...], "series": {...}}`` as plain JSON data.
-    """
-    for key in ("splits", "series"):
-        if key in summary:
-            raise ValueError(f"summary must not have the key {key!r}; pass it separately")
-    for i, split in enumerate(splits):
-        missing = [key for key in ("distance_m", "time_s") if key not in split]
-        if missing:
-            raise ValueError(f"split {i} has no {', '.join(missing)}: {dict(split)!r}")
-    document = jsonable(dict(summary))
-    document["splits"] = jsonable(list(splits))
-    document["series"] = jsonable(check_series(series))
-    return document
-
-
 def write_json(path: str | os.PathLike, document: Mapping[str, Any]) -> Path:
-    """Write a document (see :func:`result_document`) to ``path`` as indented JSON."""
+    """Write a JSON-ready document (a ride's ``to_dict()``, say) to ``path`` as indented JSON."""
     path = Path(path)
     text = json.dumps(jsonable(document), indent=1, allow_nan=False)
     try:

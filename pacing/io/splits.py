@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from pacing.analysis import ActualSplits
+from pacing.io._files import read_text
 
-__all__ = ["ActualSplits", "parse_splits", "read_splits"]
+__all__ = ["parse_splits", "read_splits"]
 
 
 def _split_time(cell: str) -> float:
@@ -115,10 +116,4 @@ def parse_splits(text: str, source: str = "<splits>") -> ActualSplits:
 def read_splits(path: str | Path) -> ActualSplits:
     """Read a split-times CSV file (see :func:`parse_splits`)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: cannot be read as a text file ({exc})") from None
-    return parse_splits(text, str(path))
+    return parse_splits(read_text(path, "text file", encoding="utf-8-sig"), str(path))

@@ -61,12 +61,9 @@ def schedule_rows(ride: Ride) -> list[dict[str, float]]:
         One row per split: ``half_lap`` (from 1), then the lap table's ``distance_m``,
         ``lap`` (0.5, 1, 1.5...), ``half_lap_s``, ``lap_s`` (NaN except at whole laps),
         ``cumulative_s``, ``mean_power_w`` and ``mean_speed_kmh`` (the half lap's mean wheel
-        speed, also as ``half_lap_speed_kmh``).
+        speed; the CSV's ``half_lap_speed_kmh``).
     """
-    return [
-        {"half_lap": i, **row, "half_lap_speed_kmh": row["mean_speed_kmh"]}
-        for i, row in enumerate(ride.lap_table(), start=1)
-    ]
+    return [{"half_lap": i, **row} for i, row in enumerate(ride.lap_table(), start=1)]
 
 
 def schedule_csv(ride: Ride) -> str:
@@ -84,7 +81,7 @@ def schedule_csv(ride: Ride) -> str:
                 number(row["lap_s"], 3),
                 number(row["cumulative_s"], 3),
                 clock(row["cumulative_s"], 2),
-                number(row["half_lap_speed_kmh"], 2),
+                number(row["mean_speed_kmh"], 2),
             ]
         )
     return out.getvalue()
@@ -112,7 +109,7 @@ def schedule_table(rows: list[dict[str, float]]) -> str:
         f"<td>{escape(lap_label(row['lap']))}</td><td>{row['distance_m']:g}</td>"
         f"<td>{number(row['half_lap_s'], 2)}</td><td>{number(row['lap_s'], 2)}</td>"
         f'<td class="cum">{clock(row["cumulative_s"], 2)}</td>'
-        f"<td>{number(row['half_lap_speed_kmh'], 1)}</td></tr>"
+        f"<td>{number(row['mean_speed_kmh'], 1)}</td></tr>"
         for row in rows
     )
     return f"<table><thead>{head}</thead><tbody>{body}</tbody></table>"
