@@ -92,3 +92,43 @@ def test_functions_and_modules_are_short(path):
         if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
             n = len(code.intersection(range(node.lineno, node.end_lineno + 1)))
             assert n <= MAX_FUNCTION_LINES, f"{path.name}:{node.lineno} {node.name}: {n} lines"
+
+
+FILE_METHODS = ("write_text", "read_text", "write_bytes", "read_bytes")
+"""Methods of ``pathlib.Path`` that read or write a file."""
+
+
+def _io_calls(tree: ast.AST) -> list[str]:
+    """``print(``, ``open(`` and ``.read_text(``-like calls in ``tree``, as ``"name:line"``."""
+    found = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        func = node.func
+        if isinstance(func, ast.Name) and func.id in ("print", "open"):
+            found.append((node.lineno, node.col_offset, func.id))
+        elif isinstance(func, ast.Attribute) and func.attr in (*FILE_METHODS, "open"):
+            found.append((node.lineno, node.col_offset, f".{func.attr}"))
+    return [f"{name}:{line}" for line, _, name in sorted(found)]
+
+
+@pytest.mark.parametrize("path", CORE, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_core_module_neither_prints_nor_touches_files(path):
+    calls = _io_calls(ast.parse(path.read_text(encoding="utf-8")))
+    assert not calls, f"{path.name} (core) calls {calls}"
+
+
+def test_the_io_rule_catches_prints_and_file_calls():
+    source = (
+        "def f(path, log):\n"
+        "    print('x')\n"
+        "    with open(path) as file:\n"
+        "        file.read()\n"
+        "    path.write_text('y')\n"
+        "    return path.with_suffix('.csv').read_bytes(), log.open()\n"
+    )
+    assert _io_calls(ast.parse(source)) == [
+        "print:2", "open:3", ".write_text:5", ".read_bytes:6", ".open:6"
+    ]  # fmt: skip
+    # a method merely named like them on another object, or a string, is not a call to them
+    assert _io_calls(ast.parse("text = 'print(1)'\nvalues.reader()\n")) == []
