@@ -11,7 +11,8 @@ it (:mod:`pacing.sensitivity`), so that both integrate and place crossings the s
   ``Function.mapaccum`` over chunks of :data:`CHUNK_S` seconds until a distance or a time is
   reached, compiled to native code when a compiler is available (:func:`compile_function`,
   gcc ``-O2`` in a private temporary directory that is removed again, also when the compile
-  is interrupted), else run in CasADi's virtual machine;
+  is interrupted, and stopped after :data:`COMPILE_TIMEOUT_S`), else run in CasADi's virtual
+  machine;
 - :func:`hermite` and :func:`crossings`: where distance reaches given values, on the cubic
   Hermite interpolant of distance against time through both ends of a step with the wheel
   speeds there as slopes (fourth order, like the integrator).
@@ -25,6 +26,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -36,6 +38,7 @@ from pacing.model import AUX_NAMES, PARAMETER_NAMES, build_model
 __all__ = [
     "CHUNK_S",
     "COMPILER_FLAGS",
+    "COMPILE_TIMEOUT_S",
     "DT_RANGE_S",
     "RECORD_NAMES",
     "Grid",
@@ -43,6 +46,7 @@ __all__ = [
     "compile_function",
     "compiled_or_vm",
     "crossings",
+    "function_tag",
     "hermite",
     "hermite_crossing",
     "jit_unavailable",
@@ -58,6 +62,12 @@ CHUNK_S = 20.0
 
 COMPILER_FLAGS: tuple[str, ...] = ("-O2",)
 """Flags given to gcc for compiled roll-outs and sweeps."""
+
+COMPILE_TIMEOUT_S = 120.0
+"""Longest a compile may take [s]. A compile that takes longer is stopped and the function
+runs in CasADi's virtual machine instead (the same numbers, slower). The largest roll-out
+(``dt = 0.001`` s, 20,000 steps a call) compiles in about 1 s, so only a stuck compiler
+reaches it."""
 
 DT_RANGE_S: tuple[float, float] = (0.001, 1.0)
 """Allowed RK4 and paper steps [s]. The floor: the default 4 km time has converged to a
@@ -199,8 +209,8 @@ def compile_function(function: ca.Function) -> ca.Function:
     ------
     KeyboardInterrupt
         If the compile is interrupted (Ctrl-C reaches gcc and this process).
-    subprocess.CalledProcessError, RuntimeError
-        If gcc or loading fails.
+    RuntimeError
+        If gcc fails or takes longer than :data:`COMPILE_TIMEOUT_S`, or loading fails.
     """
     name = function.name()
     directory = tempfile.mkdtemp(prefix="pacing_jit_")
@@ -210,10 +220,19 @@ def compile_function(function: ca.Function) -> ca.Function:
         source = generator.generate(directory + os.sep)
         library = os.path.join(directory, f"{name}.so")
         command = ["gcc", *COMPILER_FLAGS, "-fPIC", "-shared", source, "-o", library]
-        done = subprocess.run(command, capture_output=True, check=False)
+        try:
+            done = subprocess.run(
+                command, capture_output=True, check=False, timeout=COMPILE_TIMEOUT_S
+            )
+        except subprocess.TimeoutExpired:  # run() has killed gcc
+            raise RuntimeError(f"gcc took longer than {COMPILE_TIMEOUT_S:g} s") from None
         if done.returncode == -signal.SIGINT:
             raise KeyboardInterrupt
-        done.check_returncode()
+        if done.returncode:
+            said = done.stderr.decode(errors="replace").strip().splitlines()
+            raise RuntimeError(
+                f"gcc exited with status {done.returncode}" + (f": {said[-1]}" if said else "")
+            )
         return ca.external(name, library)
     finally:
         shutil.rmtree(directory, ignore_errors=True)
@@ -228,8 +247,15 @@ def compiled_or_vm(function: ca.Function) -> tuple[ca.Function, bool]:
     """``function`` compiled (:func:`compile_function`), or itself if that cannot be done.
 
     Returns the function and whether it is compiled. The first failure (no gcc on PATH, a
-    compiler or loader error) is remembered (:func:`jit_unavailable`) and no further compile
-    is tried in the process; an interrupt is not a failure and propagates.
+    compiler or loader error, a compile past :data:`COMPILE_TIMEOUT_S`) is remembered
+    (:func:`jit_unavailable`, which a simulation's notes quote) and no further compile is
+    tried in the process; an interrupt is not a failure and propagates.
+
+    Warns
+    -----
+    RuntimeWarning
+        Once, when a compile fails (not when there is no gcc): the reason, and that this
+        process runs its functions in the VM from then on.
     """
     if _JIT_UNAVAILABLE:
         return function, False
@@ -240,7 +266,19 @@ def compiled_or_vm(function: ca.Function) -> tuple[ca.Function, bool]:
         return compile_function(function), True
     except Exception as exc:  # any compiler or loader failure: the VM gives the same numbers
         _JIT_UNAVAILABLE.append(f"{type(exc).__name__}: {exc}")
+        warnings.warn(
+            f"compiling {function.name()} failed ({_JIT_UNAVAILABLE[0]}); it and every later "
+            f"function of this process run in CasADi's virtual machine (the same numbers, "
+            f"slower)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
         return function, False
+
+
+def function_tag(dt: float, steps: int) -> str:
+    """``"0p01_2000"``: a step [s] and a step count as part of a C function's name."""
+    return f"{dt:.9g}".replace(".", "p").replace("-", "m") + f"_{int(steps)}"
 
 
 def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Function, str]:
@@ -258,8 +296,8 @@ def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Functi
         Steps per call.
     jit : bool
         Compile with gcc (``-O2``, :func:`compiled_or_vm`). If no compiler is found or
-        compilation fails, the CasADi virtual machine is used instead, silently; the second
-        value returned says which.
+        compilation fails, the CasADi virtual machine is used instead (a failed compile warns,
+        once a process); the second value returned says which.
 
     Returns
     -------
@@ -273,9 +311,8 @@ def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Functi
         x0 = ca.MX.sym("x0", 2)
         power = ca.MX.sym("power", 3, int(steps))
         p = ca.MX.sym("p", len(PARAMETER_NAMES))
-        tag = f"{dt:.9g}".replace(".", "p").replace("-", "m")
         wrapped = ca.Function(
-            f"rk4_rollout_{tag}_{int(steps)}", [x0, power, p], rollout(x0, power, p),
+            f"rk4_rollout_{function_tag(dt, steps)}", [x0, power, p], rollout(x0, power, p),
             ["x0", "power", "p"], ["x", "record"],
         )  # fmt: skip
         function, compiled = compiled_or_vm(wrapped) if jit else (wrapped, False)

@@ -55,6 +55,7 @@ from pacing.integrate import (
     CHUNK_S,
     RECORD_NAMES,
     compiled_or_vm,
+    function_tag,
     hermite,
     hermite_crossing,
     record_function,
@@ -166,10 +167,13 @@ def _adjoint_functions(dt: float, steps: int) -> tuple[ca.Function, ca.Function]
 
 def _compiled(sweep: ca.Function, dt: float, steps: int) -> ca.Function:
     """``sweep`` compiled (:func:`pacing.integrate.compiled_or_vm`), or itself if it cannot be."""
-    tag = f"{dt:.9g}".replace(".", "p").replace("-", "m")
     args = [ca.MX.sym(sweep.name_in(i), sweep.sparsity_in(i)) for i in range(sweep.n_in())]
     named = ca.Function(
-        f"adjoint_sweep_{tag}_{steps}", args, sweep(*args), sweep.name_in(), sweep.name_out()
+        f"adjoint_sweep_{function_tag(dt, steps)}",
+        args,
+        sweep(*args),
+        sweep.name_in(),
+        sweep.name_out(),
     )
     return compiled_or_vm(named)[0]
 

@@ -515,6 +515,42 @@ def test_interrupted_compile_leaves_no_files_and_propagates(monkeypatch):
     assert integrate.jit_unavailable() is None or "no gcc" in integrate.jit_unavailable()
 
 
+def test_a_slow_or_failed_compile_falls_back_to_the_vm_and_says_why_once(monkeypatch):
+    from pacing import integrate
+
+    monkeypatch.setattr(integrate, "_JIT_UNAVAILABLE", [])  # this process's memory, restored
+    monkeypatch.setattr(integrate.shutil, "which", lambda name: "/usr/bin/gcc")
+    calls = []
+
+    def slow(command, **kwargs):
+        calls.append(kwargs)
+        raise subprocess.TimeoutExpired(command, kwargs["timeout"])
+
+    monkeypatch.setattr(integrate.subprocess, "run", slow)
+    before = _jit_dirs()
+    small = _small_function("slow")
+    reason = r"compiling slow failed \(RuntimeError: gcc took longer than 120 s\); .* virtual"
+    with pytest.warns(RuntimeWarning, match=reason):
+        function, compiled = integrate.compiled_or_vm(small)
+    assert function is small and not compiled
+    assert calls == [{"capture_output": True, "check": False, "timeout": 120.0}]
+    assert "longer than 120 s" in integrate.jit_unavailable()
+    assert _jit_dirs() == before
+    # remembered: no second compile, no second warning
+    assert integrate.compiled_or_vm(_small_function("again"))[1] is False
+    assert len(calls) == 1
+
+    # a compiler error names gcc's last line of complaint
+    monkeypatch.setattr(integrate, "_JIT_UNAVAILABLE", [])
+
+    def failing(command, **kwargs):
+        return subprocess.CompletedProcess(command, 1, b"", b"x.c:1: error: no\n")
+
+    monkeypatch.setattr(integrate.subprocess, "run", failing)
+    with pytest.warns(RuntimeWarning, match="status 1: x.c:1: error: no"):
+        assert integrate.compiled_or_vm(small)[1] is False
+
+
 def test_interrupted_compile_stops_the_simulation(monkeypatch):
     from pacing import integrate
 
