@@ -18,7 +18,7 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -358,8 +358,13 @@ class Ride:
     """What a ride did, whoever rode it: the simulator, the optimiser or a rider.
 
     Subclasses add what their procedure knows (solver statistics, the simulation's step);
-    everything a plot, a report or a writer needs is here.
+    everything a plot, a report or a writer needs is here, :attr:`kind` included: a plot or
+    a page asks the ride what it is rather than testing its type.
     """
+
+    kind: ClassVar[str] = "ride"
+    """What rode, in a word: ``"ride"`` here, ``"simulation"`` and ``"optimum"`` in the
+    subclasses (each sets its own)."""
 
     problem: Problem
     """Rider, bike, venue and event ridden."""
@@ -380,6 +385,16 @@ class Ride:
     def finished(self) -> bool:
         """Whether the event distance was reached."""
         return self.finish_time_s is not None
+
+    @property
+    def success(self) -> bool:
+        """Whether the ride got there; an optimum's solver must also have converged."""
+        return self.finished
+
+    @property
+    def label(self) -> str:
+        """The kind of ride and its procedure, for a title (``"simulation, rk4"``)."""
+        return self.kind
 
     @property
     def distance_m(self) -> float:

@@ -176,6 +176,13 @@ class SimulationResult(Ride):
     lateral_friction: float
     """Lateral friction coefficient the slip check used [-] (``bike.lateral_friction``)."""
 
+    kind = "simulation"
+
+    @property
+    def label(self) -> str:
+        """``"simulation, <procedure>"``: ``"simulation, rk4"`` or ``"simulation, paper"``."""
+        return f"simulation, {self.mode}"
+
     def series_every(self, every_s: float | None = 0.1) -> dict[str, np.ndarray]:
         """The series decimated to one sample every ``every_s`` seconds, and the last sample.
 

@@ -25,6 +25,7 @@ from pacing.io.scenarios import load_scenarios
 from pacing.optimization import PacingOptimizer
 from pacing.problem import Problem, with_value
 from pacing.ride import Ride
+from pacing.sensitivity_report import Sensitivity
 from pacing.simulation import simulate
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -167,7 +168,7 @@ def test_predicted_times_exact_at_splits_and_between(optimum):
 
 def _fake_report(values):
     rows = tuple(
-        SimpleNamespace(
+        Sensitivity(
             parameter=f"p{i}",
             label=f"parameter {i}",
             unit="kg",
@@ -593,3 +594,10 @@ def test_with_value_is_the_one_way_to_change_a_value():
         with_value(Problem(), "rider.cda", 0.18)
     with pytest.raises(ValueError, match="unknown section 'ryder'"):
         with_value(Problem(), "ryder.cda_m2", 0.18)
+
+
+def test_each_kind_of_ride_says_what_it_is(optimum, ride):
+    assert (optimum.kind, optimum.label, optimum.success) == ("optimum", "optimum", True)
+    assert (ride.kind, ride.label, ride.success) == ("simulation", "simulation, rk4", True)
+    assert "Times from the optimal pacing;" in report.schedule_html(optimum)
+    assert "Times from the simulated ride;" in report.schedule_html(ride)

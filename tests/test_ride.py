@@ -100,3 +100,12 @@ def test_unfinished_ride_says_how_far_and_is_no_bad_input():
     assert str(UnfinishedRide(517.64, 4000.0)) == "the ride ends after 517.6 m of 4,000 m"
     copy = pickle.loads(pickle.dumps(error))
     assert str(copy) == str(error) and copy.consequence == error.consequence
+
+
+def test_a_ride_says_what_it_is_and_whether_it_got_there():
+    import dataclasses
+
+    ride = _even_ride()
+    assert (ride.kind, ride.label, ride.success) == ("ride", "ride", True)
+    short = dataclasses.replace(ride, finish_time_s=None)
+    assert not short.success and short.kind == "ride"

@@ -60,10 +60,10 @@ def run(args) -> int:
         print(f"  wrote {written[key]}")
     figures = [written[name].name for name in report.figures]
     print(f"  wrote {len(figures)} figures in {written['html'].parent}: {', '.join(figures)}")
-    if hasattr(result, "solver") and not result.success:
-        raise CommandError(f"optimisation failed: {result.solver.status} (report written)")
-    if not hasattr(result, "solver") and not result.finished:
+    if not result.finished:
         raise unfinished_ride(result, "report written; --continue-generic rides on")
+    if not result.success:  # finished, yet no success: a solve that did not converge
+        raise CommandError(f"optimisation failed: {result.solver.status} (report written)")
     return 0
 
 

@@ -12,10 +12,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import MultipleLocator
 
-from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.ride import SERIES_UNITS, Ride, clock
-from pacing.simulation import SimulationResult
 from pacing.velodrome import Velodrome
 
 KMH = 3.6
@@ -107,20 +105,11 @@ def drawable(ride: Ride) -> dict[str, np.ndarray]:
     return series
 
 
-def kind(result: Ride) -> str:
-    """What rode, for titles: ``"optimum"``, ``"simulation, <procedure>"`` or ``"ride"``."""
-    if isinstance(result, OptimalPacing):
-        return "optimum"
-    if isinstance(result, SimulationResult):
-        return f"simulation, {result.mode}"
-    return "ride"
-
-
 def ride_title(ride: Ride, what: str) -> str:
-    """``"<problem> (<kind>): <what>; finish m:ss.sss"`` (or ``"not finished"``)."""
+    """``"<problem> (<label>): <what>; finish m:ss.sss"`` (or ``"not finished"``)."""
     finish = ride.finish_time_s
     done = f"finish {clock(finish)}" if finish is not None else "not finished"
-    return f"{ride.problem.name} ({kind(ride)}): {what}; {done}"
+    return f"{ride.problem.name} ({ride.label}): {what}; {done}"
 
 
 def distance_axis(ax, problem: Problem, end: float) -> None:

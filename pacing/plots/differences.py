@@ -167,8 +167,7 @@ def sensitivity_figure(report: Any, *, top: int | None = None) -> Figure:
     rows = rows[::-1]  # largest at the top
     values = np.array([r.seconds_per_step for r in rows], dtype=float)
     labels = [
-        f"{r.label}\n+{getattr(r, 'step_text', None) or _quantity(r.step, r.step_unit)} "
-        f"(now {_quantity(float(f'{r.value:.4g}'), r.unit)})"
+        f"{r.label}\n+{r.step_text} (now {_quantity(float(f'{r.value:.4g}'), r.unit)})"
         for r in rows
     ]
     fig = Figure(figsize=(10, 1.0 + 0.55 * len(rows)), layout="constrained")

@@ -13,7 +13,6 @@ from pacing.report._html import escape, page
 from pacing.report.figures import figures_section, report_figures
 from pacing.report.schedule import (
     describe,
-    ride_kind,
     schedule_csv,
     schedule_html,
     schedule_rows,
@@ -110,7 +109,7 @@ def _body(analysis: Analysis, title: str, who: str, figures: dict[str, bytes]) -
 
 def render_analysis(analysis: Analysis, *, title: str | None = None) -> Report:
     """Render an analysis as a :class:`Report` (pure: results in, strings and bytes out)."""
-    kind = ride_kind(analysis.result)
+    kind = analysis.result.kind
     title = title or _title(kind, analysis.problem)
     who = "optimum" if kind == "optimum" else "model"
     figures = report_figures(analysis, who)

@@ -7,17 +7,14 @@ import io
 import math
 
 from pacing import __version__
-from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report._html import escape, number, page
 from pacing.ride import Ride, clock
-from pacing.simulation import SimulationResult
 
 __all__ = [
     "SCHEDULE_COLUMNS",
     "describe",
     "lap_label",
-    "ride_kind",
     "ride_source",
     "schedule_csv",
     "schedule_html",
@@ -143,15 +140,6 @@ def schedule_html(ride: Ride, *, title: str | None = None, source: str = "") -> 
     return page(title, "schedule.css", body)
 
 
-def ride_kind(ride: Ride) -> str:
-    """What rode: ``"optimum"``, ``"simulation"`` or (any other Ride) ``"ride"``."""
-    if isinstance(ride, OptimalPacing):
-        return "optimum"
-    return "simulation" if isinstance(ride, SimulationResult) else "ride"
-
-
 def ride_source(ride: Ride) -> str:
     """What a ride's times come from, in words: ``"optimal pacing"`` or ``"simulated ride"``."""
-    return {"optimum": "optimal pacing", "simulation": "simulated ride"}.get(
-        ride_kind(ride), "ride"
-    )
+    return {"optimum": "optimal pacing", "simulation": "simulated ride"}.get(ride.kind, "ride")

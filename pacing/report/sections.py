@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from pacing.analysis import Analysis
-from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report._html import escape, key_value_table, number
 from pacing.ride import Ride, clock
-from pacing.simulation import SimulationResult
+
+if TYPE_CHECKING:
+    from pacing.optimization import OptimalPacing
+    from pacing.simulation import SimulationResult
 
 __all__ = [
     "inputs_section",
@@ -24,13 +26,12 @@ __all__ = [
 ]
 
 
-def _procedure_facts(result: Ride) -> list[tuple[str, str]]:
-    """What the optimiser or the simulator did, as table rows."""
-    if isinstance(result, OptimalPacing):
-        s = result.solver
-        return [("solver", f"{s.status} in {s.iterations} iterations, {s.wall_s:.1f} s")]
-    if not isinstance(result, SimulationResult):
-        return []
+def _solver_facts(result: OptimalPacing) -> list[tuple[str, str]]:
+    s = result.solver
+    return [("solver", f"{s.status} in {s.iterations} iterations, {s.wall_s:.1f} s")]
+
+
+def _simulation_facts(result: SimulationResult) -> list[tuple[str, str]]:
     facts = [
         ("power", str(result.power_source)),
         ("procedure", f"{result.mode}, {result.dt_s:g} s steps"),
@@ -40,6 +41,11 @@ def _procedure_facts(result: Ride) -> list[tuple[str, str]]:
             ("pedalling limit", f"cut the requested power for {result.clipped_time_s:.2f} s")
         )
     return facts
+
+
+_PROCEDURE_FACTS = {"optimum": _solver_facts, "simulation": _simulation_facts}
+"""What the optimiser or the simulator did, as table rows, by :attr:`pacing.ride.Ride.kind`
+(a ride of another kind has none)."""
 
 
 def result_section(ride: Ride) -> str:
@@ -54,7 +60,7 @@ def result_section(ride: Ride) -> str:
         ("finish", f"{clock(finish)} ({finish:.3f} s)" if finish is not None else "not finished"),
         ("mean power", f"{ride.mean_power_w:.0f} W"),
         ("lowest W' balance", f"{low:,.0f} J of {problem.rider.w_prime_j:,.0f} J"),
-        *_procedure_facts(ride),
+        *_PROCEDURE_FACTS.get(ride.kind, lambda _: [])(ride),
     ]
     return "<h2>Result</h2>" + key_value_table(facts)
 
