@@ -7,9 +7,16 @@ Every physics function is written once against the small namespace returned by
 from __future__ import annotations
 
 from types import SimpleNamespace
+from typing import TypeAlias
 
 import casadi as ca
 import numpy as np
+
+__all__ = ["Numeric", "backend", "is_symbolic"]
+
+Numeric: TypeAlias = float | np.ndarray | ca.SX | ca.MX | ca.DM
+"""A float, a numpy array or a CasADi matrix: what a physics function takes and returns
+(the result is of the kind of its inputs, CasADi if any input is)."""
 
 _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
 

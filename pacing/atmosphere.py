@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from pacing._backend import backend
+from pacing._backend import Numeric, backend
 
 R_DRY_AIR = 287.058
 """Specific gas constant of dry air [J/(kg K)]."""
@@ -16,7 +16,7 @@ KELVIN = 273.15
 """0 degC in kelvin [K]."""
 
 
-def saturation_factor(temperature_c):
+def saturation_factor(temperature_c: Numeric) -> Numeric:
     """Saturation factor of water in air, s = 0.0069 exp(0.0476 T) (eq. 13).
 
     Parameters
@@ -27,7 +27,9 @@ def saturation_factor(temperature_c):
     return 0.0069 * backend(temperature_c).exp(0.0476 * temperature_c)
 
 
-def air_density(pressure_pa, temperature_c, relative_humidity):
+def air_density(
+    pressure_pa: Numeric, temperature_c: Numeric, relative_humidity: Numeric
+) -> Numeric:
     """Density of humid air, rho = P/T ((1 - h s)/R_air + h s/R_water) (eq. 12).
 
     Parameters
@@ -49,7 +51,7 @@ def air_density(pressure_pa, temperature_c, relative_humidity):
     return pressure_pa / t_kelvin * ((1 - vapour) / R_DRY_AIR + vapour / R_WATER_VAPOUR)
 
 
-def pressure_from_altitude(altitude_m):
+def pressure_from_altitude(altitude_m: Numeric) -> Numeric:
     """Air pressure estimated from altitude, P = 10^(5 - h_alt/15500) (eq. 14).
 
     Parameters

@@ -46,8 +46,9 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from pacing._backend import backend, is_symbolic
+from pacing._backend import Numeric, backend, is_symbolic
 from pacing.profile import check_power_samples
 
 __all__ = [
@@ -192,8 +193,8 @@ def _check_energy_inputs(func, time_s, power_w, cp_w, w_prime_j):
 
 
 def w_prime_balance_integral(
-    time_s,
-    power_w,
+    time_s: ArrayLike,
+    power_w: ArrayLike,
     cp_w: float,
     w_prime_j: float,
     tau_model: TauModel = TauModel.SKIBA_2012,
@@ -296,7 +297,9 @@ def w_prime_balance_integral(
     return WPrimeBalance(time_s, w_prime - spent, model, tau, cp, w_prime, d_cp)
 
 
-def w_prime_rate(power, balance, cp, w_prime, smoothing=0.0):
+def w_prime_rate(
+    power: Numeric, balance: Numeric, cp: Numeric, w_prime: Numeric, smoothing: float = 0.0
+) -> Numeric:
     """Rate of change of W' balance [W], the differential model (Skiba et al. 2015).
 
     Above CP ``dW/dt = -(P - CP)``; below CP ``dW/dt = (CP - P)(W' - W)/W'``. Writing
@@ -323,7 +326,9 @@ def w_prime_rate(power, balance, cp, w_prime, smoothing=0.0):
     return deficit - below * balance / w_prime
 
 
-def w_prime_balance_differential(time_s, power_w, cp_w: float, w_prime_j: float) -> WPrimeBalance:
+def w_prime_balance_differential(
+    time_s: ArrayLike, power_w: ArrayLike, cp_w: float, w_prime_j: float
+) -> WPrimeBalance:
     """W' balance by the differential model (Skiba et al. 2015).
 
     Above CP ``dW/dt = -(P - CP)``; at or below CP ``dW/dt = (CP - P)(W'0 - W)/W'0``, so the
@@ -398,7 +403,9 @@ def _relative_cadence(func, cadence_rpm, peak_power_w, optimal_cadence_rpm):
     return x, c_max, peak_power_w
 
 
-def pedal_power_limit(cadence_rpm, peak_power_w, optimal_cadence_rpm):
+def pedal_power_limit(
+    cadence_rpm: Numeric, peak_power_w: Numeric, optimal_cadence_rpm: Numeric
+) -> Numeric:
     """Greatest crank power the legs can produce at a cadence [W].
 
     Linear torque-cadence (force-velocity) relation of maximal cycling (Dorel et al. 2005;
@@ -429,7 +436,9 @@ def pedal_power_limit(cadence_rpm, peak_power_w, optimal_cadence_rpm):
     return 4.0 * peak * x * (1.0 - x)
 
 
-def pedal_torque_limit(cadence_rpm, peak_power_w, optimal_cadence_rpm):
+def pedal_torque_limit(
+    cadence_rpm: Numeric, peak_power_w: Numeric, optimal_cadence_rpm: Numeric
+) -> Numeric:
     """Greatest crank torque the legs can produce at a cadence [N m].
 
     The torque of :func:`pedal_power_limit`, ``P_max / omega`` with

@@ -32,7 +32,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from pacing._backend import Numeric
 from pacing.model import AUX_NAMES, PARAMETER_NAMES, build_model
 
 __all__ = [
@@ -423,12 +425,30 @@ def roll_out(
 # Crossings
 
 
-def hermite(tau, h, y0, y1, m0, m1):
+def hermite(
+    tau: Numeric, h: Numeric, y0: Numeric, y1: Numeric, m0: Numeric, m1: Numeric
+) -> tuple[Numeric, Numeric]:
     """Cubic Hermite interpolant over a step of length ``h`` at fraction ``tau``.
 
     Values ``y0``, ``y1`` and slopes ``m0``, ``m1`` (per unit of the step's variable) at its
     ends; returns the value and its derivative in ``tau``. Plain arithmetic, so it also
     builds CasADi expressions.
+
+    Parameters
+    ----------
+    tau : float, array or casadi.MX
+        Fraction of the step [-], 0 at its start and 1 at its end.
+    h : float, array or casadi.MX
+        Length of the step, in the step's variable (a time step [s]).
+    y0, y1 : float, array or casadi.MX
+        Values at the step's ends (distances [m]).
+    m0, m1 : float, array or casadi.MX
+        Slopes there, per unit of the step's variable (wheel speeds [m/s]).
+
+    Returns
+    -------
+    value, slope
+        The interpolant at ``tau`` [unit of y] and its derivative in ``tau`` [unit of y].
     """
     t2, t3 = tau * tau, tau * tau * tau
     value = (
@@ -446,11 +466,20 @@ def hermite(tau, h, y0, y1, m0, m1):
     return value, slope
 
 
-def hermite_crossing(targets, h, s0, s1, m0, m1) -> np.ndarray:
+def hermite_crossing(
+    targets: ArrayLike,
+    h: ArrayLike,
+    s0: ArrayLike,
+    s1: ArrayLike,
+    m0: ArrayLike,
+    m1: ArrayLike,
+) -> np.ndarray:
     """Fraction ``tau`` in [0, 1] of a step at which :func:`hermite` reaches each target.
 
     Newton's method kept inside a shrinking bracket (bisection when it leaves it), to
-    ``1e-13`` of the target. Arguments broadcast; targets must lie in ``(s0, s1]``.
+    ``1e-13`` of the target. Arguments broadcast; targets must lie in ``(s0, s1]``: the
+    distances [m] to reach, the step [s], the distances [m] and wheel speeds [m/s] at its
+    ends.
     """
     targets = np.asarray(targets, dtype=float)
     lo, hi = np.zeros_like(targets), np.ones_like(targets)
@@ -470,11 +499,11 @@ def hermite_crossing(targets, h, s0, s1, m0, m1) -> np.ndarray:
     return tau
 
 
-def crossings(grid: Grid, targets) -> tuple[np.ndarray, np.ndarray]:
+def crossings(grid: Grid, targets: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Step index k and fraction tau in (0, 1] at which distance reaches each target.
 
     On the Hermite interpolant for an RK4 grid, linearly within the step otherwise. Targets
-    must lie in ``(s[0], s[-1]]``.
+    are race distances [m] in ``(s[0], s[-1]]``.
     """
     targets = np.asarray(targets, dtype=float)
     k = np.searchsorted(grid.s, targets, side="left") - 1

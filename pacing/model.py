@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from pacing import atmosphere, energy, physics, velodrome
+from pacing._backend import Numeric
 from pacing.energy import pedal_power_limit, pedal_torque_limit
 
 PARAMETERS: tuple[tuple[str, str], ...] = (
@@ -86,8 +87,17 @@ def _named(p) -> dict[str, ca.SX]:
     return {name: p[i] for i, name in enumerate(PARAMETER_NAMES)}
 
 
-def track_at(distance, p):
-    """Curvature [1/m] and banking [rad] of the wheel path at a race distance (symbolic in p)."""
+def track_at(distance: Numeric, p: Numeric) -> tuple[Numeric, Numeric]:
+    """Curvature [1/m] and banking [rad] of the wheel path at a race distance (symbolic in p).
+
+    Parameters
+    ----------
+    distance : float, array or casadi.SX
+        Race distance on the wheel path [m] (wraps over laps).
+    p : casadi.SX or array
+        The parameter vector (:data:`PARAMETER_NAMES`, each in its own unit; the track's
+        lengths in [m], its banking in [deg]).
+    """
     q = _named(p)
     kappa = velodrome.curvature(
         distance, q["lap_length_m"], q["bend_radius_m"], q["transition_length_m"]
@@ -103,21 +113,42 @@ def track_at(distance, p):
     return kappa, beta
 
 
-def w_prime_rate(power, balance, cp, w_prime, smoothing=W_PRIME_SMOOTHING_W):
-    """Rate of change of W' balance, smoothed at CP: :func:`pacing.energy.w_prime_rate`.
+def w_prime_rate(
+    power: Numeric,
+    balance: Numeric,
+    cp: Numeric,
+    w_prime: Numeric,
+    smoothing: float = W_PRIME_SMOOTHING_W,
+) -> Numeric:
+    """Rate of change of W' balance [W], smoothed at CP: :func:`pacing.energy.w_prime_rate`.
 
     The differential model of Skiba et al. (2015) with ``pos(d)`` smoothed by
     ``eps = smoothing`` [W] (error at most ``eps/2`` W), so that it is differentiable at CP.
+    ``power`` [W], ``balance`` [J], ``cp`` [W] and ``w_prime`` [J] as for
+    :func:`pacing.energy.w_prime_rate`.
     """
     return energy.w_prime_rate(power, balance, cp, w_prime, smoothing)
 
 
-def pedal_limits(v_com, kappa, alpha, p):
+def pedal_limits(
+    v_com: Numeric, kappa: Numeric, alpha: Numeric, p: Numeric
+) -> tuple[Numeric, Numeric, Numeric]:
     """Cadence, pedalling power limit and force limit on a fixed gear.
 
     The cranks turn with the rear wheel, so cadence follows *wheel* speed (faster than the
     centre of mass in bends, eq. 11). The force limit ``P_leg / v`` is formed from the torque
     limit so that it stays finite at rest.
+
+    Parameters
+    ----------
+    v_com : float, array or casadi.SX
+        Centre-of-mass speed [m/s].
+    kappa : float, array or casadi.SX
+        Curvature of the wheel path [1/m].
+    alpha : float, array or casadi.SX
+        Tipping angle from the horizontal [rad].
+    p : casadi.SX or array
+        The parameter vector (:data:`PARAMETER_NAMES`, each in its own unit).
 
     Returns
     -------

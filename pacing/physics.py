@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from pacing._backend import backend
+from pacing._backend import Numeric, backend
 
 GRAVITY = 9.80665
 """Standard gravity [m/s^2]."""
@@ -31,7 +31,7 @@ LEAN_NEWTON_ITERATIONS = 3
 (relative residual below 4e-15 over 5-25 m/s, radii 15-60 m, L_m up to 1.1 m)."""
 
 
-def efficiency(stiffness, bearings, drivetrain):
+def efficiency(stiffness: Numeric, bearings: Numeric, drivetrain: Numeric) -> Numeric:
     """Overall bicycle efficiency eta = eta_st * eta_b * eta_dt (eq. 4).
 
     Parameters
@@ -42,7 +42,7 @@ def efficiency(stiffness, bearings, drivetrain):
     return stiffness * bearings * drivetrain
 
 
-def transmitted_force(power, speed, eta):
+def transmitted_force(power: Numeric, speed: Numeric, eta: Numeric) -> Numeric:
     """Propulsive force at the wheel, F_T = eta P / v (eq. 4).
 
     Parameters
@@ -58,7 +58,7 @@ def transmitted_force(power, speed, eta):
     return eta * power / speed
 
 
-def drag_force(air_density, cda, speed):
+def drag_force(air_density: Numeric, cda: Numeric, speed: Numeric) -> Numeric:
     """Aerodynamic drag F_D = 1/2 rho CdA v^2 (eq. 5).
 
     Parameters
@@ -73,7 +73,7 @@ def drag_force(air_density, cda, speed):
     return 0.5 * air_density * cda * speed**2
 
 
-def normal_force(mass, speed, com_curvature, alpha):
+def normal_force(mass: Numeric, speed: Numeric, com_curvature: Numeric, alpha: Numeric) -> Numeric:
     """Normal contact force in a bend, F_N = m v^2/r_m cos(alpha) + m g sin(alpha) (eq. 3).
 
     On a straight (``com_curvature = 0``, ``alpha = pi/2``) this is the weight (eq. 2).
@@ -93,7 +93,9 @@ def normal_force(mass, speed, com_curvature, alpha):
     return mass * speed**2 * com_curvature * b.cos(alpha) + mass * GRAVITY * b.sin(alpha)
 
 
-def rolling_resistance_force(normal, rolling_coefficient, scrub):
+def rolling_resistance_force(
+    normal: Numeric, rolling_coefficient: Numeric, scrub: Numeric
+) -> Numeric:
     """Rolling resistance F_R = F_N mu_R C_S (eq. 6).
 
     Parameters
@@ -108,7 +110,7 @@ def rolling_resistance_force(normal, rolling_coefficient, scrub):
     return normal * rolling_coefficient * scrub
 
 
-def acceleration(transmitted, drag, rolling, mass):
+def acceleration(transmitted: Numeric, drag: Numeric, rolling: Numeric, mass: Numeric) -> Numeric:
     """Acceleration of the centre of mass, a = (F_T - F_D - F_R) / m (eq. 1 and 8).
 
     Parameters
@@ -121,7 +123,7 @@ def acceleration(transmitted, drag, rolling, mass):
     return (transmitted - drag - rolling) / mass
 
 
-def centre_of_mass_radius(r_wheel, alpha, com_height):
+def centre_of_mass_radius(r_wheel: Numeric, alpha: Numeric, com_height: Numeric) -> Numeric:
     """Radius of the centre of mass's path in a bend, r_m = r_wh - L_m cos(alpha) (eq. 10).
 
     Parameters
@@ -137,7 +139,7 @@ def centre_of_mass_radius(r_wheel, alpha, com_height):
     return r_wheel - com_height * b.cos(alpha)
 
 
-def tipping_angle(speed, wheel_curvature, com_height):
+def tipping_angle(speed: Numeric, wheel_curvature: Numeric, com_height: Numeric) -> Numeric:
     """Tipping angle alpha solving eq. 9 and eq. 10 together.
 
     Eq. 9, ``tan(alpha) = g r_m / v^2``, and eq. 10, ``r_m = r_wh - L_m cos(alpha)``, are
@@ -177,7 +179,7 @@ def tipping_angle(speed, wheel_curvature, com_height):
     return math.pi / 2 - lean
 
 
-def com_curvature(wheel_curvature, alpha, com_height):
+def com_curvature(wheel_curvature: Numeric, alpha: Numeric, com_height: Numeric) -> Numeric:
     """Curvature of the centre of mass's path, 1/r_m, from eq. 10 in curvature form.
 
     ``1/r_m = kappa / (1 - L_m kappa cos(alpha))``, finite on straights.
@@ -194,7 +196,9 @@ def com_curvature(wheel_curvature, alpha, com_height):
     return wheel_curvature * wheel_to_com_distance_ratio(wheel_curvature, alpha, com_height)
 
 
-def wheel_to_com_distance_ratio(wheel_curvature, alpha, com_height):
+def wheel_to_com_distance_ratio(
+    wheel_curvature: Numeric, alpha: Numeric, com_height: Numeric
+) -> Numeric:
     """Ratio of wheel to centre-of-mass distance, x_wh / x_m = r_wh / r_m (eq. 11).
 
     In curvature form ``1 / (1 - L_m kappa cos(alpha))``: 1 on a straight, above 1 in a bend,
@@ -213,7 +217,7 @@ def wheel_to_com_distance_ratio(wheel_curvature, alpha, com_height):
     return 1 / (1 - com_height * wheel_curvature * b.cos(alpha))
 
 
-def camber_angle_deg(alpha, banking, smoothing_deg=0.0):
+def camber_angle_deg(alpha: Numeric, banking: Numeric, smoothing_deg: float = 0.0) -> Numeric:
     """Camber of the bicycle relative to the track, sigma = |(90 deg - alpha) - beta| (eq. 16).
 
     Parameters
@@ -240,7 +244,7 @@ def camber_angle_deg(alpha, banking, smoothing_deg=0.0):
     return b.fabs(difference)
 
 
-def scrub_coefficient(camber_deg, scrub_per_degree=SCRUB_PER_DEGREE):
+def scrub_coefficient(camber_deg: Numeric, scrub_per_degree: Numeric = SCRUB_PER_DEGREE) -> Numeric:
     """Tyre-scrub correction of rolling resistance, C_S = 1 + mu_S sigma (eq. 16).
 
     Parameters
@@ -253,7 +257,7 @@ def scrub_coefficient(camber_deg, scrub_per_degree=SCRUB_PER_DEGREE):
     return 1 + scrub_per_degree * camber_deg
 
 
-def slip_ratio(speed, curvature, banking):
+def slip_ratio(speed: Numeric, curvature: Numeric, banking: Numeric) -> Numeric:
     """Side-to-normal force ratio of the tyres on the banking (eq. 17).
 
     ``(v^2/r cos(beta) - g sin(beta)) / (v^2/r sin(beta) + g cos(beta))``. Positive values push
@@ -277,7 +281,7 @@ def slip_ratio(speed, curvature, banking):
     return side / normal
 
 
-def frontal_area(height, rider_mass):
+def frontal_area(height: Numeric, rider_mass: Numeric) -> Numeric:
     """Frontal area from height and mass, A = 0.0293 H^0.725 m_c^0.425 + 0.0604 (eq. 15).
 
     Bassett et al. (1999), quoted by the paper; it ignores riding position, so use it only when

@@ -8,19 +8,22 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import TypedDict
 
 import numpy as np
 
 from pacing import energy
+from pacing.energy import TauModel, WPrimeBalance
 from pacing.integrate import REC, Grid, crossings, hermite, record_function, time_limit_s
-from pacing.problem import Problem
+from pacing.problem import Problem, Rider
 from pacing.profile import PowerSource
 from pacing.ride import Split, WPrimeMinimum, reached_text
 
 __all__ = [
     "MAX_SPEED_MPS",
     "SERIES_NAMES",
+    "EndSample",
     "check_finite",
     "clipping",
     "end_of_ride",
@@ -59,8 +62,31 @@ _CLIP_TOLERANCE_W = 1e-6
 """Requested minus applied power above which power counts as clipped [W]."""
 
 
-def series_of(problem, grid: Grid, end: dict, tau_model, tau_s):
-    """The series up to the end sample (read-only), both W' balances and their notes."""
+class EndSample(TypedDict):
+    """The state where a ride ends (its finish, or where the power or the time runs out)."""
+
+    k: int
+    """Index of the step the end falls in (grid points ``0..k`` come before it)."""
+    t: float
+    """Time [s]."""
+    s: float
+    """Race distance on the wheel path [m]."""
+    v: float
+    """Centre-of-mass speed [m/s]."""
+    requested: float
+    """Requested power [W]."""
+    rec: np.ndarray
+    """The record there (:data:`pacing.integrate.RECORD_NAMES`, each in its unit)."""
+
+
+def series_of(
+    problem: Problem, grid: Grid, end: EndSample, tau_model: TauModel, tau_s: float | None
+) -> tuple[dict[str, np.ndarray], WPrimeBalance, WPrimeBalance, list[str]]:
+    """The series up to the end sample (read-only), both W' balances and their notes.
+
+    ``tau_model`` and ``tau_s`` (the integral model's recovery time constant [s], None to
+    derive it) go to :func:`w_prime_balances`.
+    """
     n = end["k"] + 1  # grid points before the end sample
     rec = np.hstack([grid.rec[:, :n], end["rec"][:, None]])
     t = np.append(grid.t[:n], end["t"])
@@ -97,7 +123,7 @@ MAX_SPEED_MPS = 100.0
 cycling): beyond it the model's numbers mean nothing, and the requested power is absurd."""
 
 
-def check_finite(series: dict[str, np.ndarray]) -> None:
+def check_finite(series: Mapping[str, np.ndarray]) -> None:
     """ValueError naming the first series that is not finite, where, and the power there.
 
     A centre-of-mass speed over :data:`MAX_SPEED_MPS` counts as not finite.
@@ -117,8 +143,14 @@ def check_finite(series: dict[str, np.ndarray]) -> None:
             )
 
 
-def w_prime_balances(t, applied, rider, tau_model, tau_s):
+def w_prime_balances(
+    t: np.ndarray, applied: np.ndarray, rider: Rider, tau_model: TauModel, tau_s: float | None
+) -> tuple[WPrimeBalance, WPrimeBalance, list[str]]:
     """W' balance of the applied power by both models, and notes on how tau was found.
+
+    ``t`` is time [s] and ``applied`` the power [W] at each sample; ``rider`` gives CP [W]
+    and W' [J]; the integral model's tau [s] is ``tau_s``, or found by ``tau_model`` when
+    None.
 
     The W' models' own caveats (e.g. an undefined D_CP for a ride that never recovers, as in
     most pursuits) describe the analysis, not the ride: they become notes, not warnings.
@@ -145,8 +177,15 @@ def w_prime_balances(t, applied, rider, tau_model, tau_s):
 # The end of the ride and the crossings
 
 
-def sample(grid: Grid, k: int, tau: float, pv, power_at) -> dict[str, Any]:
-    """State and record at ``t_k + tau dt`` (Hermite for RK4, linear for the paper)."""
+def sample(
+    grid: Grid, k: int, tau: float, pv: np.ndarray, power_at: Callable[[float], float]
+) -> EndSample:
+    """State and record at ``t_k + tau dt`` (Hermite for RK4, linear for the paper).
+
+    ``tau`` is the fraction of step ``k`` [-], ``pv`` the parameter vector
+    (:func:`pacing.model.parameter_vector`, each entry in its unit) and ``power_at`` the
+    requested power [W] at a time [s].
+    """
     h = grid.t[k + 1] - grid.t[k]
     t = grid.t[k] + tau * h
     requested = float(power_at(t))
@@ -161,13 +200,16 @@ def sample(grid: Grid, k: int, tau: float, pv, power_at) -> dict[str, Any]:
         v = grid.v[k] + tau * (grid.v[k + 1] - grid.v[k])
         rec = grid.rec[:, k] + tau * (grid.rec[:, k + 1] - grid.rec[:, k])
         rec[REC["v_wheel_mps"]] = grid.rec[REC["v_wheel_mps"], k]  # the step's wheel speed
-    return {"k": k, "t": float(t), "s": float(s), "v": float(v), "requested": requested, "rec": rec}
+    return EndSample(k=k, t=float(t), s=float(s), v=float(v), requested=requested, rec=rec)
 
 
-def end_of_ride(grid: Grid, problem: Problem, source: PowerSource, pv) -> tuple[dict, bool]:
+def end_of_ride(
+    grid: Grid, problem: Problem, source: PowerSource, pv: np.ndarray
+) -> tuple[EndSample, bool]:
     """The end sample (finish, or where the power or the time limit ends) and if finished.
 
-    The finish counts if it falls before the power ends, or within ``source.hold_s`` after.
+    The finish counts if it falls before the power ends, or within ``source.hold_s`` [s]
+    after; ``pv`` is the parameter vector, as for :func:`sample`.
     """
     distance = problem.event.distance_m
     limit = time_limit_s(distance)
@@ -186,7 +228,7 @@ def end_of_ride(grid: Grid, problem: Problem, source: PowerSource, pv) -> tuple[
     return sample(grid, k, tau, pv, source.power_at), False
 
 
-def hold_note(end: dict, source: PowerSource, finished: bool) -> list[str]:
+def hold_note(end: EndSample, source: PowerSource, finished: bool) -> list[str]:
     """A note when the finish came within the hold after the profile's last sample."""
     if not (finished and end["t"] > source.stop_s):
         return []
@@ -197,8 +239,11 @@ def hold_note(end: dict, source: PowerSource, finished: bool) -> list[str]:
     ]
 
 
-def unfinished_message(end: dict, source: PowerSource, distance: float, paper: bool) -> str:
-    """The warning for a ride that ends short: where, and why (power, speed, time limit)."""
+def unfinished_message(end: EndSample, source: PowerSource, distance: float, paper: bool) -> str:
+    """The warning for a ride that ends short: where, and why (power, speed, time limit).
+
+    ``distance`` is the event's [m]; ``paper`` says the paper's procedure rode it.
+    """
     where = reached_text(end["s"], distance, decimals=0)
     if end["t"] >= source.stop_s - 1e-9:
         return f"power profile ends at {end['t']:.1f} s after {where}"
@@ -210,8 +255,14 @@ def unfinished_message(end: dict, source: PowerSource, distance: float, paper: b
     return f"not finished after {end['t']:.0f} s (the time limit): {where}"
 
 
-def splits_of(grid, lap_length, end, finished) -> tuple[tuple[Split, ...], tuple[Split, ...]]:
-    """Half-lap and lap splits, and kilometre splits, up to the distance reached."""
+def splits_of(
+    grid: Grid, lap_length: float, end: EndSample, finished: bool
+) -> tuple[tuple[Split, ...], tuple[Split, ...]]:
+    """Half-lap and lap splits, and kilometre splits, up to the distance reached.
+
+    ``lap_length`` is the track's [m]; a finished ride's last split is at the end sample's
+    time exactly.
+    """
     reached = end["s"]
 
     def times(targets):
@@ -236,8 +287,11 @@ def splits_of(grid, lap_length, end, finished) -> tuple[tuple[Split, ...], tuple
     return splits, kilometres
 
 
-def clipping(series, dt) -> tuple[float, float, list[str]]:
-    """Time and energy the pedalling limit cut from the requested power, and a note."""
+def clipping(series: Mapping[str, np.ndarray], dt: float) -> tuple[float, float, list[str]]:
+    """Time [s] and energy [J] the pedalling limit cut from the requested power, and a note.
+
+    ``series`` holds ``time_s``, ``power_requested_w`` and ``power_w``; ``dt`` is the step [s].
+    """
     t, requested, applied = series["time_s"], series["power_requested_w"], series["power_w"]
     cut = np.maximum(requested - applied, 0.0)
     clipped = (cut > _CLIP_TOLERANCE_W * np.maximum(1.0, requested))[:-1]
@@ -253,13 +307,13 @@ def clipping(series, dt) -> tuple[float, float, list[str]]:
     return seconds, joules, [note]
 
 
-def _read_only(values) -> np.ndarray:
+def _read_only(values: np.ndarray) -> np.ndarray:
     array = np.array(values)
     array.setflags(write=False)
     return array
 
 
-def w_prime_minimum(balance: energy.WPrimeBalance, distance: np.ndarray) -> WPrimeMinimum:
+def w_prime_minimum(balance: WPrimeBalance, distance: np.ndarray) -> WPrimeMinimum:
     """The lowest point of a W' balance, with the race distance ``distance`` [m] there."""
     i = balance.index_of_minimum
     return WPrimeMinimum(

@@ -19,8 +19,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from pacing._backend import backend
+from pacing._backend import Numeric, backend
 
 MIN_REGION_LENGTH_M = 1.0
 """Shortest straight or constant-radius arc of a velodrome [m]. Real tracks have tens of
@@ -51,26 +52,55 @@ class Region(enum.IntEnum):
         return self in (Region.HOME_STRAIGHT, Region.BACK_STRAIGHT)
 
 
-def straight_length(lap_length, bend_radius, transition_length):
+def straight_length(
+    lap_length: Numeric, bend_radius: Numeric, transition_length: Numeric
+) -> Numeric:
     """Length of each straight [m], ``(L - 2 pi R - 2 L_t) / 2``.
 
     Each bend (entry, arc, exit) turns through 180 deg. A clothoid transition of length
     ``L_t`` turns through ``L_t / (2 R)``, so the arc turns through ``pi - L_t / R`` and is
     ``pi R - L_t`` long: a bend is ``pi R + L_t`` along the wheel path.
+
+    Parameters
+    ----------
+    lap_length : float or casadi.SX
+        Lap length on the wheel path, L [m].
+    bend_radius : float or casadi.SX
+        Radius of the constant-radius arcs, R [m].
+    transition_length : float or casadi.SX
+        Length of each clothoid transition, L_t [m].
     """
     return (lap_length - 2 * math.pi * bend_radius - 2 * transition_length) / 2
 
 
-def arc_length(bend_radius, transition_length):
-    """Length of each constant-radius arc [m], ``pi R - L_t``."""
+def arc_length(bend_radius: Numeric, transition_length: Numeric) -> Numeric:
+    """Length of each constant-radius arc [m], ``pi R - L_t``.
+
+    Parameters
+    ----------
+    bend_radius, transition_length : float or casadi.SX
+        R and L_t [m], as for :func:`straight_length`.
+    """
     return math.pi * bend_radius - transition_length
 
 
-def breakpoints(lap_length, bend_radius, transition_length) -> list:
+def breakpoints(
+    lap_length: Numeric, bend_radius: Numeric, transition_length: Numeric
+) -> list[Numeric]:
     """Lap distances of the ten piece boundaries, 0 to the lap length (symbolic-capable).
 
     The pieces are the home straight's second half, entry, bend, exit, back straight, entry,
     bend, exit and the home straight's first half (the pursuit line at 0 splits it).
+
+    Parameters
+    ----------
+    lap_length, bend_radius, transition_length : float or casadi.SX
+        L, R and L_t [m], as for :func:`straight_length`.
+
+    Returns
+    -------
+    list
+        The ten lap distances [m], of the kind of the inputs.
     """
     ls = straight_length(lap_length, bend_radius, transition_length)
     la = arc_length(bend_radius, transition_length)
@@ -97,7 +127,9 @@ def _ramp(lap_distance, lap_length, bend_radius, transition_length):
     return b.fmin(b.fmax(b.fmin(rising, falling), 0), 1)
 
 
-def curvature(lap_distance, lap_length, bend_radius, transition_length):
+def curvature(
+    lap_distance: Numeric, lap_length: Numeric, bend_radius: Numeric, transition_length: Numeric
+) -> Numeric:
     """Curvature of the wheel path at a distance along the lap [1/m].
 
     Parameters
@@ -116,8 +148,13 @@ def curvature(lap_distance, lap_length, bend_radius, transition_length):
 
 
 def banking(
-    lap_distance, lap_length, bend_radius, transition_length, straight_banking, bend_banking
-):
+    lap_distance: Numeric,
+    lap_length: Numeric,
+    bend_radius: Numeric,
+    transition_length: Numeric,
+    straight_banking: Numeric,
+    bend_banking: Numeric,
+) -> Numeric:
     """Banking of the track at a distance along the lap [rad].
 
     Blends as ``beta_s + (beta_b - beta_s) (1 - cos(pi u)) / 2`` with ``u`` the fraction of the
@@ -125,8 +162,9 @@ def banking(
 
     Parameters
     ----------
-    lap_distance, lap_length, bend_radius, transition_length
-        As for :func:`curvature`.
+    lap_distance, lap_length, bend_radius, transition_length : float, array or casadi.SX
+        Distance from the pursuit line, lap length, bend radius and transition length [m],
+        as for :func:`curvature`.
     straight_banking, bend_banking : float or casadi.SX
         Banking on the straights and on the arcs [rad].
     """
@@ -246,19 +284,19 @@ class Velodrome:
             breakpoints(self.lap_length_m, self.bend_radius_m, self.transition_length_m)
         )
 
-    def region(self, lap_distance) -> np.ndarray:
+    def region(self, lap_distance: ArrayLike) -> np.ndarray:
         """Region index (a :class:`Region` value) at each distance [m]; wraps over laps."""
         s = np.mod(np.asarray(lap_distance, dtype=float), self.lap_length_m)
         piece = np.searchsorted(self.breakpoints(), s, side="right") - 1
         return np.where(piece >= 8, 0, piece)
 
-    def curvature(self, lap_distance):
+    def curvature(self, lap_distance: Numeric) -> Numeric:
         """Curvature of the wheel path [1/m] at ``lap_distance`` (wraps over laps)."""
         return curvature(
             lap_distance, self.lap_length_m, self.bend_radius_m, self.transition_length_m
         )
 
-    def banking(self, lap_distance):
+    def banking(self, lap_distance: Numeric) -> Numeric:
         """Banking [rad] at ``lap_distance`` (wraps over laps)."""
         return banking(
             lap_distance,
@@ -269,7 +307,7 @@ class Velodrome:
             math.radians(self.bend_banking_deg),
         )
 
-    def heading(self, lap_distance) -> np.ndarray:
+    def heading(self, lap_distance: ArrayLike) -> np.ndarray:
         """Direction of travel [rad] from the home straight's, found analytically.
 
         The integral of the curvature: quadratic through transitions, linear over arcs.
