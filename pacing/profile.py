@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
     from pacing.problem import Problem
@@ -154,14 +155,14 @@ class PowerProfile:
     @classmethod
     def from_points(
         cls,
-        time_s,
-        power_w,
+        time_s: ArrayLike,
+        power_w: ArrayLike,
         source: str = "generic",
         *,
         notes: tuple[str, ...] = (),
-        speed_mps=None,
-        cadence_rpm=None,
-        distance_m=None,
+        speed_mps: ArrayLike | None = None,
+        cadence_rpm: ArrayLike | None = None,
+        distance_m: ArrayLike | None = None,
     ) -> PowerProfile:
         """Profile through given points.
 
@@ -201,7 +202,7 @@ class PowerProfile:
         t, p = self.time_s, self.power_w
         return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)) / self.duration_s)
 
-    def power_at(self, t) -> np.ndarray:
+    def power_at(self, t: ArrayLike) -> np.ndarray:
         """Power at times ``t`` [W], interpolated linearly between samples.
 
         Before t = 0 the first power and after :attr:`end_s` the last power is held (the
@@ -294,7 +295,9 @@ MAX_PROFILE_POWER_W = 3500.0
 """Highest power of a point of a generic profile [W] (the highest ``rider.peak_power_w``)."""
 
 
-def highest_mean_power(time_s, power_w, window_s: float) -> tuple[float, float]:
+def highest_mean_power(
+    time_s: ArrayLike, power_w: ArrayLike, window_s: float
+) -> tuple[float, float]:
     """Highest mean of a linearly interpolated power profile over a window of given length.
 
     The windows are those that start or end at a sample and lie within the profile; their
@@ -404,7 +407,7 @@ class GenericProfile:
                 f"{MAX_SUSTAINED_POWER_W:g} W sustained bound"
             )
 
-    def power_at(self, time_s) -> np.ndarray:
+    def power_at(self, time_s: ArrayLike) -> np.ndarray:
         """Power [W] at ``time_s`` (linear between points, held after the last)."""
         return np.interp(time_s, self.time_s, self.power_w)
 

@@ -9,6 +9,14 @@ from __future__ import annotations
 
 import argparse
 import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, NoReturn
+
+if TYPE_CHECKING:
+    from pacing.problem import Problem
+    from pacing.profile import PowerProfile
+    from pacing.ride import Ride, UnfinishedRide
 
 __all__ = [
     "EXIT_BAD_INPUT",
@@ -53,7 +61,7 @@ class CommandError(Exception):
 class ArgumentParser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (the usage is for ``--help``)."""
 
-    def error(self, message: str):
+    def error(self, message: str) -> NoReturn:
         """Raise the parse error as bad input instead of printing the usage and exiting."""
         raise CommandError(f"{message} (see {self.prog} --help)", EXIT_BAD_INPUT)
 
@@ -74,7 +82,7 @@ def clock(seconds: float | None, decimals: int = 3) -> str:
     return ride_clock(seconds, decimals)
 
 
-def unfinished_ride(result, hint: str):
+def unfinished_ride(result: Ride | UnfinishedRide, hint: str) -> UnfinishedRide:
     """The error of a ride that ended before the finish (the boundary exits 1 for it).
 
     Parameters
@@ -137,7 +145,7 @@ def add_power_options(parser: argparse.ArgumentParser, power_help: str) -> None:
     )
 
 
-def read_power(args: argparse.Namespace):
+def read_power(args: argparse.Namespace) -> PowerProfile:
     """The power file of ``--power`` as a profile, within the bounds the options set."""
     from pacing.io.power import read_power_file
 
@@ -155,7 +163,7 @@ def add_output_options(parser: argparse.ArgumentParser, **helps: str) -> None:
         parser.add_argument(f"--{dest}", metavar=OUTPUT_METAVARS[dest], help=text)
 
 
-def write_outputs(args: argparse.Namespace, **writers) -> None:
+def write_outputs(args: argparse.Namespace, **writers: Callable[[str], Path] | None) -> None:
     """Write each output asked for and print ``wrote PATH`` for it.
 
     Parameters
@@ -172,13 +180,13 @@ def write_outputs(args: argparse.Namespace, **writers) -> None:
             print(f"  wrote {write(path)}")
 
 
-def figure_writer(figure: str, *inputs):
+def figure_writer(figure: str, *inputs: object) -> Callable[[str], Path]:
     """A writer for :func:`write_outputs` that draws ``pacing.plots.<figure>(*inputs)``.
 
     matplotlib loads only when the figure is drawn.
     """
 
-    def write(path):
+    def write(path: str) -> Path:
         from pacing import plots
 
         return plots.save(getattr(plots, figure)(*inputs), path)
@@ -186,7 +194,7 @@ def figure_writer(figure: str, *inputs):
     return write
 
 
-def print_finish(ride) -> None:
+def print_finish(ride: Ride) -> None:
     """Print the finish time, or how far the ride got and when (a :class:`pacing.ride.Ride`)."""
     from pacing.ride import clock, reached_text
 
@@ -197,7 +205,7 @@ def print_finish(ride) -> None:
         print(f"  not finished: {reached} at {ride.time_reached_s:.1f} s")
 
 
-def print_problem_header(problem) -> None:
+def print_problem_header(problem: Problem) -> None:
     """Print the problem's rider, bike and air in four lines."""
     r, b, e, v = problem.rider, problem.bike, problem.environment, problem.velodrome
     print(

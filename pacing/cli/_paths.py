@@ -15,6 +15,7 @@ A broken rule is a ValueError (exit status 2) naming the options and the path.
 
 from __future__ import annotations
 
+import argparse
 import os
 from pathlib import Path
 
@@ -82,7 +83,7 @@ def _check_report_dir(out: Path, inputs: list[tuple[str, Path]]) -> None:
             )
 
 
-def check_paths(args) -> None:
+def check_paths(args: argparse.Namespace) -> None:
     """Refuse output paths that would overwrite an input, each other, or not be what was asked.
 
     Raises

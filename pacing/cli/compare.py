@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import numbers
@@ -25,7 +26,7 @@ DERIVED = {
 """Derived quantities that :func:`pacing.comparison.problem_changes` lists: label, unit, source."""
 
 
-def toml_value(value) -> str:
+def toml_value(value: object) -> str:
     """A problem value as a problem file spells it (``(not set)`` for None)."""
     if value is None:
         return "(not set)"
@@ -55,7 +56,7 @@ def _print_changes(changes) -> None:
             print(f"  so the {label}: {float(a):.6g} -> {float(b):.6g} {unit} ({source})")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Optimise two scenarios and print the difference in finish and lap times."""
     from pacing.comparison import compare
     from pacing.io.scenarios import load_scenarios
@@ -191,7 +192,7 @@ def _check_success(result) -> None:
         raise CommandError("the finish-time difference is not a number")
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser(
         "compare",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 
 from pacing.cli._common import (
@@ -14,7 +15,7 @@ from pacing.cli._common import (
 )
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Write an HTML report, its figures and the lap schedule into a directory."""
     from pacing.analysis import analyse
     from pacing.io.problems import load_problem
@@ -67,7 +68,7 @@ def run(args) -> int:
     return 0
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser(
         "report",

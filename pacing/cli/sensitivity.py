@@ -6,6 +6,8 @@ with it those of the replayed power file.
 
 from __future__ import annotations
 
+import argparse
+
 from pacing.cli._common import (
     CommandError,
     add_output_options,
@@ -18,7 +20,7 @@ from pacing.cli._common import (
 )
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Print the finish time's sensitivities to every parameter, ranked by effect."""
     from pacing.io.problems import load_problem
     from pacing.io.results import write_json
@@ -65,7 +67,7 @@ def _replay_sensitivities(problem, args):
         raise unfinished_ride(exc, f"{exc.consequence}; --continue-generic rides on") from None
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser(
         "sensitivity",

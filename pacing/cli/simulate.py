@@ -35,7 +35,7 @@ def time_step(text: str) -> float:
     return value
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Replay a power profile (the problem's generic one or a file) through the model."""
     from pacing.io.problems import load_problem
 
@@ -149,7 +149,7 @@ def _write_outputs(args, result) -> None:
     )
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser("simulate", help="replay a power profile through the model: splits, W'")
     add_problem_options(p)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 
 from pacing.cli._common import add_problem_options
@@ -42,7 +43,7 @@ def _velodrome(args):
         raise ValueError(f"--set {' '.join(args.overrides)}: {exc}") from None
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Print a velodrome's regions and optionally draw it."""
     track = _velodrome(args)
     print(f"Velodrome {track.name}: lap {track.lap_length_m:g} m on the wheel path")
@@ -67,7 +68,7 @@ def run(args) -> int:
     return 0
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser(
         "track",

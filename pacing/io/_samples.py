@@ -8,10 +8,12 @@ from __future__ import annotations
 import numbers
 import os
 import warnings
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from pacing.profile import (
     SUSTAINED_WINDOW_S,
@@ -44,8 +46,8 @@ class Bounds:
     max_sustained_power_w: float
 
 
-def power_bounds(function: str, max_power_w, max_sustained_power_w) -> Bounds:
-    """Check the bounds given to a reader; TypeError or ValueError naming the argument."""
+def power_bounds(function: str, max_power_w: float, max_sustained_power_w: float) -> Bounds:
+    """Check the bounds [W] given to a reader; TypeError or ValueError naming the argument."""
     for name, value in (
         ("max_power_w", max_power_w),
         ("max_sustained_power_w", max_sustained_power_w),
@@ -61,8 +63,18 @@ def power_bounds(function: str, max_power_w, max_sustained_power_w) -> Bounds:
     return Bounds(float(max_power_w), float(max_sustained_power_w))
 
 
-def check_power(path, time_s, power_w, bounds: Bounds, lines=None) -> None:
-    """Refuse negative power and power above the bounds, naming the time (and line)."""
+def check_power(
+    path: Path | str,
+    time_s: np.ndarray,
+    power_w: np.ndarray,
+    bounds: Bounds,
+    lines: Sequence[int] | None = None,
+) -> None:
+    """Refuse negative power and power above the bounds, naming the time (and line).
+
+    ``time_s`` [s] from 0 and ``power_w`` [W] are the file's samples, ``lines`` their line
+    numbers in ``path`` (for messages).
+    """
 
     def place(i):
         return f"t = {time_s[i]:g} s" + ("" if lines is None else f" (line {lines[i]})")
@@ -89,11 +101,21 @@ def check_power(path, time_s, power_w, bounds: Bounds, lines=None) -> None:
         )
 
 
-def finish_profile(path, time_s, power_w, notes, bounds: Bounds, channels=None, lines=None):
+def finish_profile(
+    path: Path | str,
+    time_s: ArrayLike,
+    power_w: ArrayLike,
+    notes: Sequence[str],
+    bounds: Bounds,
+    channels: Mapping[str, np.ndarray] | None = None,
+    lines: Sequence[int] | None = None,
+) -> tuple[PowerProfile, list[str]]:
     """Shift to t = 0, check the power, analyse the sampling, build the profile.
 
-    Returns the profile and its warnings. ``lines`` are the samples' line numbers, for
-    messages.
+    Returns the profile and its warnings. ``time_s`` [s] and ``power_w`` [W] are the
+    file's samples, ``notes`` what the reader found, ``channels`` the optional speed [m/s],
+    cadence [rpm] and distance [m] samples, ``lines`` the samples' line numbers (for
+    messages).
     """
     time_s = np.asarray(time_s, dtype=float)
     power_w = np.asarray(power_w, dtype=float)
@@ -133,12 +155,13 @@ def finish_profile(path, time_s, power_w, notes, bounds: Bounds, channels=None, 
     return profile, found
 
 
-def warn_all(messages):
+def warn_all(messages: Iterable[str]) -> None:
+    """Warn each message (a RuntimeWarning), pointing at the reader's caller."""
     for message in messages:
         warnings.warn(message, RuntimeWarning, stacklevel=3)
 
 
-def as_path(function: str, path) -> Path:
+def as_path(function: str, path: object) -> Path:
     """``path`` as a Path; TypeError saying what was expected otherwise."""
     if not isinstance(path, str | os.PathLike):
         raise TypeError(

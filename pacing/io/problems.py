@@ -250,7 +250,9 @@ def apply_overrides(data: dict[str, Any], overrides: list[str], where: str) -> d
     return data
 
 
-def problem_from_dict(data: dict[str, Any], where: str = "<problem>", base_dir: Path | None = None):
+def problem_from_dict(
+    data: dict[str, Any], where: str = "<problem>", base_dir: Path | None = None
+) -> Problem:
     """Build a :class:`Problem` from parsed TOML data; ``where`` names it in errors."""
     if not isinstance(data, dict):
         raise TypeError(f"problem_from_dict: data must be a dict, got {type(data).__name__}")

@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
@@ -39,7 +40,21 @@ PLOT_LIMITS: Mapping[str, float] = {
 far beyond any ride (100 kW, 720 km/h), so only broken input is refused."""
 
 
-def coloured_path(ax, x, y, values, cmap, label, *, linewidth=4, shrink=0.8):
+def coloured_path(
+    ax: Axes,
+    x: np.ndarray,
+    y: np.ndarray,
+    values: np.ndarray,
+    cmap: str,
+    label: str,
+    *,
+    linewidth: float = 4,
+    shrink: float = 0.8,
+) -> LineCollection:
+    """Draw the path ``(x, y)`` [m] coloured by ``values``, with a colour bar labelled ``label``.
+
+    ``linewidth`` is in points; ``shrink`` scales the colour bar.
+    """
     points = np.column_stack([x, y]).reshape(-1, 1, 2)
     segments = np.concatenate([points[:-1], points[1:]], axis=1)
     # Projecting caps overlap neighbouring segments, so no seams show between them.
@@ -52,7 +67,7 @@ def coloured_path(ax, x, y, values, cmap, label, *, linewidth=4, shrink=0.8):
     return lines
 
 
-def shade_bends(ax, velodrome: Velodrome, distance_max: float) -> None:
+def shade_bends(ax: Axes, velodrome: Velodrome, distance_max: float) -> None:
     """Shade the bends (entry to exit) on an axis whose x is race distance [m]."""
     edges = velodrome.breakpoints()
     laps = math.ceil(distance_max / velodrome.lap_length_m)
@@ -112,8 +127,8 @@ def ride_title(ride: Ride, what: str) -> str:
     return f"{ride.problem.name} ({ride.label}): {what}; {done}"
 
 
-def distance_axis(ax, problem: Problem, end: float) -> None:
-    """Race-distance x axis: bends shaded, ticks every 500 m, minor ticks every lap."""
+def distance_axis(ax: Axes, problem: Problem, end: float) -> None:
+    """Race-distance x axis to ``end`` [m]: bends shaded, ticks every 500 m, minor every lap."""
     shade_bends(ax, problem.velodrome, end)
     ax.set_xlim(0, end)
     ax.xaxis.set_major_locator(MultipleLocator(500 if end > 1500 else 100))
