@@ -84,6 +84,8 @@ class OptimalPacing(Ride):
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
     """IPOPT's solution (``x``, ``f``, ``g``, ``lam_x``, ``lam_g``, ``lam_p``) and the
     ``parameters`` vector it was solved for."""
+    kind = "optimum"
+    """What :class:`~pacing.ride.Ride` calls this kind of ride (plot titles, the report)."""
 
     @property
     def success(self) -> bool:

@@ -25,6 +25,7 @@ from pacing.io.scenarios import load_scenarios
 from pacing.optimization import PacingOptimizer
 from pacing.problem import Problem, with_value
 from pacing.ride import Ride
+from pacing.sensitivity_report import Sensitivity
 from pacing.simulation import simulate
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -167,7 +168,7 @@ def test_predicted_times_exact_at_splits_and_between(optimum):
 
 def _fake_report(values):
     rows = tuple(
-        SimpleNamespace(
+        Sensitivity(
             parameter=f"p{i}",
             label=f"parameter {i}",
             unit="kg",
@@ -232,7 +233,7 @@ def test_schedule_of_any_ride_is_its_lap_table_at_the_half_lap_marks(which, requ
     assert [r["cumulative_s"] for r in rows] == [s.time_s for s in result.splits]
     for mine, theirs in zip(rows, own, strict=True):
         assert {k: mine[k] for k in theirs} == pytest.approx(theirs, nan_ok=True)
-        assert mine["half_lap_speed_kmh"] == pytest.approx(3.6 * 125.0 / mine["half_lap_s"])
+        assert mine["mean_speed_kmh"] == pytest.approx(3.6 * 125.0 / mine["half_lap_s"])
     # Whole laps carry the lap time of the ride's own laps; half laps none.
     whole = [r["lap_s"] for r in rows if r["half_lap"] % 2 == 0]
     assert whole == pytest.approx([lap.lap_time_s for lap in result.laps], abs=1e-9)
@@ -593,3 +594,10 @@ def test_with_value_is_the_one_way_to_change_a_value():
         with_value(Problem(), "rider.cda", 0.18)
     with pytest.raises(ValueError, match="unknown section 'ryder'"):
         with_value(Problem(), "ryder.cda_m2", 0.18)
+
+
+def test_each_kind_of_ride_says_what_it_is(optimum, ride):
+    assert (optimum.kind, optimum.label, optimum.success) == ("optimum", "optimum", True)
+    assert (ride.kind, ride.label, ride.success) == ("simulation", "simulation, rk4", True)
+    assert "Times from the optimal pacing;" in report.schedule_html(optimum)
+    assert "Times from the simulated ride;" in report.schedule_html(ride)

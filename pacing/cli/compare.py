@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import numbers
@@ -9,7 +10,6 @@ import numbers
 from pacing.cli._common import (
     CommandError,
     add_output_options,
-    clock,
     figure_writer,
     write_outputs,
 )
@@ -26,7 +26,7 @@ DERIVED = {
 """Derived quantities that :func:`pacing.comparison.problem_changes` lists: label, unit, source."""
 
 
-def toml_value(value) -> str:
+def toml_value(value: object) -> str:
     """A problem value as a problem file spells it (``(not set)`` for None)."""
     if value is None:
         return "(not set)"
@@ -56,7 +56,7 @@ def _print_changes(changes) -> None:
             print(f"  so the {label}: {float(a):.6g} -> {float(b):.6g} {unit} ({source})")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Optimise two scenarios and print the difference in finish and lap times."""
     from pacing.comparison import compare
     from pacing.io.scenarios import load_scenarios
@@ -94,6 +94,8 @@ def _print_solves(result) -> None:
 
 def _print_laps(result) -> None:
     """Lap and cumulative times of both scenarios side by side, with their differences."""
+    from pacing.ride import clock
+
     widths = (5, 10, 10, 10, 9, 12, 12, 9)
     print(_row(("lap", "distance", "base", "other", "diff", "base", "other", "diff"), widths))
     print(_row(("", "[m]", "lap [s]", "lap [s]", "[s]", "cum.", "cum.", "[s]"), widths))
@@ -113,6 +115,8 @@ def _print_laps(result) -> None:
 
 def _print_finish(result) -> None:
     """Both finish times and the difference, in seconds and per cent of the base's."""
+    from pacing.ride import clock
+
     diff = result.finish_difference_s
     print(
         f"  finish: base {clock(result.base.finish_time_s)}, other "
@@ -188,7 +192,7 @@ def _check_success(result) -> None:
         raise CommandError("the finish-time difference is not a number")
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser(
         "compare",

@@ -2,25 +2,26 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 
 from pacing.cli._common import (
     CommandError,
     add_power_options,
     add_problem_options,
-    clock,
     print_finish,
     read_power,
     unfinished_ride,
 )
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Write an HTML report, its figures and the lap schedule into a directory."""
     from pacing.analysis import analyse
     from pacing.io.problems import load_problem
     from pacing.io.splits import read_splits
     from pacing.report import render_analysis, write_report
+    from pacing.ride import clock
 
     problem = load_problem(args.problem, args.overrides)
     power = None
@@ -60,14 +61,14 @@ def run(args) -> int:
         print(f"  wrote {written[key]}")
     figures = [written[name].name for name in report.figures]
     print(f"  wrote {len(figures)} figures in {written['html'].parent}: {', '.join(figures)}")
-    if hasattr(result, "solver") and not result.success:
-        raise CommandError(f"optimisation failed: {result.solver.status} (report written)")
-    if not hasattr(result, "solver") and not result.finished:
+    if not result.finished:
         raise unfinished_ride(result, "report written; --continue-generic rides on")
+    if not result.success:  # finished, yet no success: a solve that did not converge
+        raise CommandError(f"optimisation failed: {result.solver.status} (report written)")
     return 0
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser(
         "report",

@@ -7,17 +7,14 @@ import io
 import math
 
 from pacing import __version__
-from pacing.optimization import OptimalPacing
 from pacing.problem import Problem
 from pacing.report._html import escape, number, page
 from pacing.ride import Ride, clock
-from pacing.simulation import SimulationResult
 
 __all__ = [
     "SCHEDULE_COLUMNS",
     "describe",
     "lap_label",
-    "ride_kind",
     "ride_source",
     "schedule_csv",
     "schedule_html",
@@ -61,12 +58,9 @@ def schedule_rows(ride: Ride) -> list[dict[str, float]]:
         One row per split: ``half_lap`` (from 1), then the lap table's ``distance_m``,
         ``lap`` (0.5, 1, 1.5...), ``half_lap_s``, ``lap_s`` (NaN except at whole laps),
         ``cumulative_s``, ``mean_power_w`` and ``mean_speed_kmh`` (the half lap's mean wheel
-        speed, also as ``half_lap_speed_kmh``).
+        speed; the CSV's ``half_lap_speed_kmh``).
     """
-    return [
-        {"half_lap": i, **row, "half_lap_speed_kmh": row["mean_speed_kmh"]}
-        for i, row in enumerate(ride.lap_table(), start=1)
-    ]
+    return [{"half_lap": i, **row} for i, row in enumerate(ride.lap_table(), start=1)]
 
 
 def schedule_csv(ride: Ride) -> str:
@@ -84,7 +78,7 @@ def schedule_csv(ride: Ride) -> str:
                 number(row["lap_s"], 3),
                 number(row["cumulative_s"], 3),
                 clock(row["cumulative_s"], 2),
-                number(row["half_lap_speed_kmh"], 2),
+                number(row["mean_speed_kmh"], 2),
             ]
         )
     return out.getvalue()
@@ -112,7 +106,7 @@ def schedule_table(rows: list[dict[str, float]]) -> str:
         f"<td>{escape(lap_label(row['lap']))}</td><td>{row['distance_m']:g}</td>"
         f"<td>{number(row['half_lap_s'], 2)}</td><td>{number(row['lap_s'], 2)}</td>"
         f'<td class="cum">{clock(row["cumulative_s"], 2)}</td>'
-        f"<td>{number(row['half_lap_speed_kmh'], 1)}</td></tr>"
+        f"<td>{number(row['mean_speed_kmh'], 1)}</td></tr>"
         for row in rows
     )
     return f"<table><thead>{head}</thead><tbody>{body}</tbody></table>"
@@ -146,15 +140,6 @@ def schedule_html(ride: Ride, *, title: str | None = None, source: str = "") -> 
     return page(title, "schedule.css", body)
 
 
-def ride_kind(ride: Ride) -> str:
-    """What rode: ``"optimum"``, ``"simulation"`` or (any other Ride) ``"ride"``."""
-    if isinstance(ride, OptimalPacing):
-        return "optimum"
-    return "simulation" if isinstance(ride, SimulationResult) else "ride"
-
-
 def ride_source(ride: Ride) -> str:
     """What a ride's times come from, in words: ``"optimal pacing"`` or ``"simulated ride"``."""
-    return {"optimum": "optimal pacing", "simulation": "simulated ride"}.get(
-        ride_kind(ride), "ride"
-    )
+    return {"optimum": "optimal pacing", "simulation": "simulated ride"}.get(ride.kind, "ride")
