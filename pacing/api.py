@@ -20,12 +20,25 @@ if TYPE_CHECKING:
 __all__ = ["sensitivities", "simulate"]
 
 
-def _profile(power: Any) -> Any:
-    """``power`` itself, or the power file it names read into a profile."""
+def _arguments(where: str, problem: Any, power: Any) -> Any:
+    """Check ``problem`` and ``power`` (TypeError naming ``where``); the profile to ride.
+
+    ``power`` is returned as it is, or read from the power file it names.
+    """
+    from pacing._arguments import ArgumentTypeError, check_type
+    from pacing.problem import check_problem
+    from pacing.profile import GenericProfile, PowerProfile
+
+    # an ArgumentTypeError (TypeError and ValueError), as the core's simulate raises
+    error = ArgumentTypeError if where == "simulate" else TypeError
+    check_problem(where, problem, error=error)
     if isinstance(power, str | os.PathLike):
         from pacing.io.power import read_power_file
 
         return read_power_file(power)
+    expected = "a PowerProfile, a GenericProfile, the path of a FIT or CSV power file, or None"
+    kinds = (PowerProfile, GenericProfile)
+    check_type(where, "power", power, kinds, expected, optional=True, error=error)
     return power
 
 
@@ -45,10 +58,16 @@ def simulate(
     **options
         The keyword options of :func:`pacing.simulation.simulate` (``dt``, ``paper``,
         ``continue_with_generic``, ``tau_model``, ``tau_s``, ``jit``).
+
+    Raises
+    ------
+    TypeError
+        If ``problem`` is not a Problem, ``power`` of none of these types, or an option of
+        the wrong type (the message names ``simulate`` and the argument).
     """
     from pacing.simulation import simulate as simulate_profile
 
-    return simulate_profile(problem, _profile(power), **options)
+    return simulate_profile(problem, _arguments("simulate", problem, power), **options)
 
 
 def sensitivities(
@@ -70,9 +89,16 @@ def sensitivities(
         What is ridden again; None for the optimum.
     **options
         The keyword options of the function chosen.
+
+    Raises
+    ------
+    TypeError
+        If ``problem`` is not a Problem or ``power`` of none of these types (the message
+        names ``sensitivities`` and the argument).
     """
     from pacing import sensitivity
 
-    if power is None:
+    profile = _arguments("sensitivities", problem, power)
+    if profile is None:
         return sensitivity.optimum_sensitivities(problem, **options)
-    return sensitivity.simulation_sensitivities(problem, _profile(power), **options)
+    return sensitivity.simulation_sensitivities(problem, profile, **options)

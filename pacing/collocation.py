@@ -17,6 +17,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from pacing._arguments import ArgumentTypeError, shown
 from pacing.mesh import Mesh, build_mesh, edges_with_half_lap, knot_positions
 from pacing.model import PARAMETER_NAMES
 from pacing.ocp import SMOOTHING, OptimalControlProblem, Phase, PhaseEnds
@@ -87,15 +88,29 @@ class Collocation:
 
 
 def check_number(name: str, value: object, low: float, high: float) -> None:
-    """ValueError unless ``value`` is a real number in ``[low, high]``."""
-    number = isinstance(value, int | float) and not isinstance(value, bool)
-    if not number or not math.isfinite(value) or not low <= value <= high:
+    """ValueError unless ``value`` is a real number in ``[low, high]``.
+
+    A value that is not a number (a bool neither) is an :class:`ArgumentTypeError`, a
+    TypeError and a ValueError.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ArgumentTypeError(
+            f"{name} must be in [{low:g}, {high:g}] (a number), got {shown(value)}"
+        )
+    if not math.isfinite(value) or not low <= value <= high:
         raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
 
 
 def check_integer(name: str, value: object, low: int, high: int) -> None:
-    """ValueError unless ``value`` is an integer (not a bool) in ``[low, high]``."""
-    if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+    """ValueError unless ``value`` is an integer (not a bool) in ``[low, high]``.
+
+    A value of another type is an :class:`ArgumentTypeError`, a TypeError and a ValueError.
+    """
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ArgumentTypeError(
+            f"{name} must be in [{low}, {high}] (a whole number), got {shown(value)}"
+        )
+    if not low <= value <= high:
         raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
 
 

@@ -22,8 +22,9 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from pacing._arguments import check_type
 from pacing.optimization import Collocation, OptimalPacing, PacingOptimizer
-from pacing.problem import SECTIONS, Problem, with_value
+from pacing.problem import SECTIONS, Problem, check_problem, with_value
 from pacing.ride import jsonable
 
 __all__ = [
@@ -41,7 +42,14 @@ def problem_changes(base: Problem, other: Problem) -> tuple[tuple[str, Any, Any]
     Derived quantities count too, as plain floats under keys that are not problem-file keys:
     the drag area (``rider.drag_area_m2``) when CdA comes from eq. 15, and the air pressure
     (``environment.air_pressure_pa``) when it comes from the altitude.
+
+    Raises
+    ------
+    TypeError
+        If ``base`` or ``other`` is not a :class:`Problem`.
     """
+    check_problem("problem_changes", base, "base")
+    check_problem("problem_changes", other, "other")
     changes = []
     for section in SECTIONS:
         a, b = getattr(base, section), getattr(other, section)
@@ -163,6 +171,18 @@ class Comparison:
         )
 
 
+def _check_compare_arguments(base, other, method, base_label, other_label, optimizer) -> None:
+    """TypeError naming :func:`compare` and the argument of the wrong type."""
+    check_problem("compare", base, "base")
+    check_problem("compare", other, "other")
+    check_type("compare", "method", method, Collocation, "a pacing.Collocation or None",
+               optional=True)  # fmt: skip
+    for name, label in (("base_label", base_label), ("other_label", other_label)):
+        check_type("compare", name, label, str, "a string or None", optional=True)
+    check_type("compare", "optimizer", optimizer, PacingOptimizer,
+               "a pacing.PacingOptimizer or None", optional=True)  # fmt: skip
+
+
 def compare(
     base: Problem,
     other: Problem,
@@ -188,7 +208,13 @@ def compare(
     Returns
     -------
     Comparison
+
+    Raises
+    ------
+    TypeError
+        If an argument has the wrong type (checked before anything is solved).
     """
+    _check_compare_arguments(base, other, method, base_label, other_label, optimizer)
     started = time.perf_counter()
     notes = []
     if optimizer is None:
@@ -252,9 +278,20 @@ def first_order_difference(
 
     Raises
     ------
+    TypeError
+        If an argument has the wrong type.
     ValueError
-        If a change is not numeric, or the changed problems need another optimiser.
+        If ``relative_step`` is not in (0, 1], a change is not numeric, or the changed
+        problems need another optimiser.
     """
+    where = "first_order_difference"
+    check_type(where, "comparison", comparison, Comparison,
+               "a pacing.Comparison (from pacing.compare(base, other))")  # fmt: skip
+    check_type(where, "relative_step", relative_step, (int, float), "a number")
+    if not 0 < relative_step <= 1:
+        raise ValueError(f"{where}: relative_step must be in (0, 1], got {relative_step!r}")
+    check_type(where, "optimizer", optimizer, PacingOptimizer,
+               "a pacing.PacingOptimizer or None", optional=True)  # fmt: skip
     base = comparison.base.problem
     optimizer = optimizer or PacingOptimizer(base)
     optimizer.solve(base, warm_start=False)

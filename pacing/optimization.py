@@ -21,10 +21,11 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
+from pacing._arguments import check_type
 from pacing.collocation import Collocation, Transcription, check_integer, check_number
 from pacing.ocp import W_SCALE, OptimalControlProblem, StatementBuilder, pursuit
 from pacing.optimum import DENSE_POINTS, SERIES_KEYS, OptimalPacing, SolverStats, optimal_pacing
-from pacing.problem import Problem
+from pacing.problem import Problem, check_problem
 
 __all__ = [
     "DENSE_POINTS",
@@ -111,21 +112,12 @@ class IpoptSettings:
 
 def _check_problem(problem: object, where: str) -> Problem:
     """``problem`` if it is a :class:`Problem`, else a TypeError saying how to get one."""
-    if not isinstance(problem, Problem):
-        raise TypeError(
-            f"{where}: problem must be a pacing.problem.Problem (load one with "
-            f"pacing.io.problems.load_problem('default')), got {type(problem).__name__} "
-            f"{problem!r:.60}"
-        )
-    return problem
+    return check_problem(where, problem)
 
 
 def _check_type(value: object, kind: type, name: str, where: str) -> None:
-    if value is not None and not isinstance(value, kind):
-        raise TypeError(
-            f"{where}: {name} must be a {kind.__module__}.{kind.__name__} or None, got "
-            f"{type(value).__name__} {value!r:.60}"
-        )
+    expected = f"a {kind.__module__}.{kind.__name__} or None"
+    check_type(where, name, value, kind, expected, optional=True)
 
 
 @contextmanager

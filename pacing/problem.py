@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field, fields
 
 from pacing import atmosphere, physics
+from pacing._arguments import check_type
 from pacing.profile import GenericProfile
 from pacing.velodrome import Velodrome
 
@@ -222,6 +223,17 @@ class Problem:
     name: str = "default"
     """Short name of the problem."""
 
+    def __post_init__(self):
+        for section, cls in SECTIONS.items():
+            check_type(
+                "Problem",
+                section,
+                getattr(self, section),
+                cls,
+                f"a {cls.__module__}.{cls.__name__}",
+            )
+        check_type("Problem", "name", self.name, str, "a string")
+
     @property
     def total_mass_kg(self) -> float:
         """Rider plus bicycle [kg]."""
@@ -272,6 +284,21 @@ def field_names(cls) -> list[str]:
     return [f.name for f in fields(cls)]
 
 
+PROBLEM_EXPECTED = "a pacing.problem.Problem (from pacing.load_problem(name), e.g. 'default')"
+"""What a ``problem`` argument must be, for messages."""
+
+
+def check_problem(
+    where: str, problem: object, name: str = "problem", *, error: type[TypeError] = TypeError
+) -> Problem:
+    """``problem`` if it is a :class:`Problem`; else ``error`` naming ``where`` and ``name``.
+
+    The message says how to get one: ``pacing.load_problem(name)``.
+    """
+    check_type(where, name, problem, Problem, PROBLEM_EXPECTED, error=error)
+    return problem
+
+
 def with_value(problem: Problem, key: str, value: object) -> Problem:
     """``problem`` with one ``section.key`` replaced, checked by the section's dataclass.
 
@@ -288,15 +315,26 @@ def with_value(problem: Problem, key: str, value: object) -> Problem:
 
     Raises
     ------
+    TypeError
+        If ``problem`` is not a :class:`Problem` or ``key`` not a string.
     ValueError
-        For an unknown section or field, or a value the section refuses.
+        For an unknown section or field (the message lists the known ones), or a value the
+        section refuses (its own one-line message, e.g. ``rider.cda_m2 must be in ...``).
     """
     from dataclasses import replace
 
+    check_problem("with_value", problem)
+    check_type("with_value", "key", key, str, "a 'section.field' string such as 'rider.cda_m2'")
     section, _, name = key.partition(".")
     if section not in SECTIONS:
-        raise ValueError(f"unknown section {section!r} in {key!r} (known: {', '.join(SECTIONS)})")
+        raise ValueError(
+            f"with_value: unknown section {section!r} in {key!r} (known sections: "
+            f"{', '.join(SECTIONS)})"
+        )
     part = getattr(problem, section)
-    if name not in field_names(type(part)):
-        raise ValueError(f"unknown key {key!r}")
+    known = field_names(type(part))
+    if name not in known:
+        raise ValueError(
+            f"with_value: unknown key {key!r} (known keys of {section}: {', '.join(known)})"
+        )
     return replace(problem, **{section: replace(part, **{name: value})})

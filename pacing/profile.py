@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pacing._arguments import ArgumentTypeError, shown
+
 if TYPE_CHECKING:
     from pacing.problem import Problem
 
@@ -33,6 +35,7 @@ __all__ = [
     "GenericProfile",
     "PowerProfile",
     "PowerSource",
+    "check_power_argument",
     "check_power_samples",
     "highest_mean_power",
     "power_source",
@@ -83,6 +86,21 @@ def check_power_samples(prefix: str, time_s: np.ndarray, power_w: np.ndarray) ->
         )
 
 
+def _as_samples(name: str, values, unit: str) -> np.ndarray:
+    """A float copy of ``values``; ArgumentTypeError unless it is an array of numbers."""
+    array = None
+    if not isinstance(values, str | bytes) and values is not None:
+        try:
+            array = np.array(values, dtype=float)
+        except (TypeError, ValueError):  # strings, None or ragged lists in it
+            pass
+    if array is None or array.ndim == 0:
+        raise ArgumentTypeError(
+            f"PowerProfile.{name} must be an array of numbers [{unit}], got {shown(values)}"
+        )
+    return array
+
+
 def _as_channel(name: str, values, n: int) -> np.ndarray | None:
     """Validate an optional channel: 1-D, length n, NaN (missing) or finite >= 0."""
     if values is None:
@@ -127,8 +145,8 @@ class PowerProfile:
     """Measured distance at each sample [m] (NaN where missing), if the file has it."""
 
     def __post_init__(self):
-        time_s = np.array(self.time_s, dtype=float)
-        power_w = np.array(self.power_w, dtype=float)
+        time_s = _as_samples("time_s", self.time_s, "s")
+        power_w = _as_samples("power_w", self.power_w, "W")
         if time_s.size < 2 and time_s.ndim == 1 and time_s.shape == power_w.shape:
             raise ValueError(
                 f"PowerProfile needs at least 2 samples, got {time_s.size} ({self.source})"
@@ -345,19 +363,20 @@ def _brief(value) -> str:
 def _check_numbers(section: str, name: str, values, unit: str) -> np.ndarray:
     """``values`` as a 1-D float array; ValueError naming ``section.name`` unless flat.
 
-    Flat means a list (or tuple, or 1-D array) of finite numbers, no booleans or strings.
+    Flat means a list (or tuple, or 1-D array) of finite numbers, no booleans or strings;
+    a value of another type is an :class:`ArgumentTypeError` (a TypeError and a ValueError).
     """
     listlike = isinstance(values, tuple | list) or (
         isinstance(values, np.ndarray) and values.ndim == 1
     )
     if not listlike:
-        raise ValueError(
+        raise ArgumentTypeError(
             f"{section}.{name} must be a list of numbers [{unit}], got {_brief(values)}"
         )
     for i, value in enumerate(values):
         number = isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
         if not number or not math.isfinite(value):
-            raise ValueError(
+            raise (ValueError if number else ArgumentTypeError)(
                 f"{section}.{name}[{i}] must be a finite number [{unit}], got {_brief(value)} "
                 f"(the list must be flat)"
             )
@@ -416,10 +435,6 @@ class GenericProfile:
 # What a simulation rides
 
 
-class ArgumentTypeError(TypeError, ValueError):
-    """An argument of the wrong type; a ValueError too, as these checks always raised one."""
-
-
 PROFILE_HOLD_MAX_S = 1.0
 """Longest time a measured profile's last power is held to reach the finish [s]."""
 
@@ -464,31 +479,41 @@ def _generic_source(profile: GenericProfile, own: bool) -> PowerSource:
     return PowerSource(profile.power_at, math.inf, label, (note,))
 
 
+def check_power_argument(where: str, power: object) -> None:
+    """TypeError (also a ValueError) naming ``where`` unless ``power`` is a profile or None.
+
+    A file name is refused with the advice to read it with
+    :func:`pacing.io.power.read_power_file` first.
+    """
+    if isinstance(power, str | os.PathLike):
+        raise ArgumentTypeError(
+            f"{where}: power must be a PowerProfile, not a file name ({os.fspath(power)!r}): "
+            f"read it with pacing.io.power.read_power_file first"
+        )
+    if power is not None and not isinstance(power, PowerProfile | GenericProfile):
+        raise ArgumentTypeError(
+            f"{where}: power must be a PowerProfile, a GenericProfile or None (the problem's "
+            f"generic profile), got {shown(power)}"
+        )
+
+
 def power_source(
     problem: Problem,
     power: PowerProfile | GenericProfile | None,
     continue_with_generic: bool = False,
+    *,
+    where: str = "power_source",
 ) -> PowerSource:
     """What :func:`pacing.simulation.simulate` rides: a profile, the generic one, or both joined.
 
-    Parameters are as for :func:`pacing.simulation.simulate`. A file name is a TypeError
-    saying to read it with :func:`pacing.io.power.read_power_file` first; anything else
-    that is neither a :class:`PowerProfile`, a :class:`GenericProfile` nor None is a
-    TypeError (also a ValueError) naming the type.
+    Parameters are as for :func:`pacing.simulation.simulate`; ``where`` names the caller in
+    the TypeError (also a ValueError) of :func:`check_power_argument` for a ``power`` of
+    another type (a file name included).
     """
+    check_power_argument(where, power)
     generic = problem.profile
     if power is None or isinstance(power, GenericProfile):
         return _generic_source(generic if power is None else power, power is None)
-    if isinstance(power, str | os.PathLike):
-        raise ArgumentTypeError(
-            f"power must be a PowerProfile, not a file name ({os.fspath(power)!r}): read it "
-            f"with pacing.io.power.read_power_file first"
-        )
-    if not isinstance(power, PowerProfile):
-        raise ArgumentTypeError(
-            f"power must be a PowerProfile, a GenericProfile or None (the problem's generic "
-            f"profile), got {type(power).__name__}"
-        )
     end = power.end_s
     notes = (
         f"power: {power.source}, {power.time_s.size} samples over {end:g} s, mean "

@@ -51,6 +51,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from pacing._arguments import check_type
 from pacing.integrate import (
     CHUNK_S,
     RECORD_NAMES,
@@ -65,7 +66,7 @@ from pacing.integrate import (
 )
 from pacing.model import PARAMETER_NAMES, parameter_vector
 from pacing.optimization import Collocation, PacingOptimizer
-from pacing.problem import Problem
+from pacing.problem import Problem, check_problem
 from pacing.profile import PowerProfile, power_source
 from pacing.ride import UnfinishedRide
 from pacing.sensitivity_report import Method, SensitivityReport, rows_from_gradient
@@ -320,8 +321,10 @@ def simulation_sensitivities(
 
     Raises
     ------
+    TypeError
+        If ``problem`` is not a Problem or ``power`` not a profile (also a ValueError).
     ValueError
-        If ``power`` is not a PowerProfile or ``dt`` is out of range.
+        If ``dt`` is out of range.
     pacing.ride.UnfinishedRide
         If the ride does not reach the finish (simulate's warning says where it ended).
 
@@ -332,7 +335,9 @@ def simulation_sensitivities(
         pedalling limit for more than :data:`ON_LIMIT_WARN_S` (as a replayed optimum does in
         its start): the finish time has a kink there and some derivatives are one-sided.
     """
-    power_at = power_source(problem, power, continue_with_generic).power_at
+    where = "simulation_sensitivities"
+    check_problem(where, problem)
+    power_at = power_source(problem, power, continue_with_generic, where=where).power_at
     result = simulate(problem, power, dt=dt, continue_with_generic=continue_with_generic)
     if not result.finished:
         raise UnfinishedRide(
@@ -383,11 +388,16 @@ def optimum_sensitivities(
 
     Raises
     ------
+    TypeError
+        If ``problem`` or ``optimizer`` has the wrong type.
     ValueError
         If ``optimizer`` and ``method`` disagree, or the problem needs another mesh.
     RuntimeError
         If IPOPT does not converge (its multipliers then mean nothing).
     """
+    check_problem("optimum_sensitivities", problem)
+    check_type("optimum_sensitivities", "optimizer", optimizer, PacingOptimizer,
+               "a pacing.PacingOptimizer or None", optional=True)  # fmt: skip
     if optimizer is None:
         optimizer = PacingOptimizer(problem, method)
     elif method is not None and method != optimizer.method:

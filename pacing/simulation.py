@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from pacing._arguments import check_type
 from pacing.energy import TauModel
 from pacing.integrate import (
     CHUNK_S,
@@ -68,7 +69,7 @@ from pacing.postprocess import (
     unfinished_message,
     w_prime_minimum,
 )
-from pacing.problem import Problem
+from pacing.problem import PROBLEM_EXPECTED, Problem
 from pacing.profile import (
     PROFILE_HOLD_FRACTION,
     PROFILE_HOLD_MAX_S,
@@ -329,7 +330,7 @@ def simulate(
     dt = _check_arguments(problem, dt, paper, continue_with_generic, tau_model, tau_s, jit)
     # An absurd power (1e300 W) may overflow on the way: the result's checks refuse it.
     with np.errstate(over="ignore", invalid="ignore"):
-        source = power_source(problem, power, continue_with_generic)
+        source = power_source(problem, power, continue_with_generic, where="simulate")
         pv = parameter_vector(problem.parameters())
         distance = problem.event.distance_m
         stop = min(source.stop_s + source.hold_s, time_limit_s(distance))
@@ -345,24 +346,21 @@ def simulate(
                        tau_model, tau_s, started)  # fmt: skip
 
 
-def _check_type(name: str, value: Any, kinds: type | tuple[type, ...], expected: str) -> None:
-    """TypeError (also a ValueError) naming ``name`` unless ``value`` is one of ``kinds``."""
-    if (isinstance(value, bool) and kinds is not bool) or not isinstance(value, kinds):
-        raise ArgumentTypeError(
-            f"{name} must be {expected}, got {type(value).__name__} {value!r:.60}"
-        )
-
-
 def _check_arguments(problem, dt, paper, continue_with_generic, tau_model, tau_s, jit) -> float:
     """Types of :func:`simulate`'s arguments (TypeError naming the one) and the step."""
-    _check_type("problem", problem, Problem, "a Problem (see pacing.io.problems.load_problem)")
+
+    def check(name, value, kinds, expected, optional=False):
+        check_type("simulate", name, value, kinds, expected, optional=optional,
+                   error=ArgumentTypeError)  # fmt: skip
+
+    check("problem", problem, Problem, PROBLEM_EXPECTED)
     for name, value in (("paper", paper), ("continue_with_generic", continue_with_generic)):
-        _check_type(name, value, bool, "True or False")
-    _check_type("jit", jit, bool, "True or False")
-    if not isinstance(tau_model, TauModel):
-        raise ArgumentTypeError(f"tau_model must be a TauModel, got {tau_model!r}")
-    if tau_s is not None:
-        _check_type("tau_s", tau_s, (int, float, np.integer, np.floating), "a number of seconds")
+        check(name, value, bool, "True or False")
+    check("jit", jit, bool, "True or False")
+    check("tau_model", tau_model, TauModel, "a pacing.energy.TauModel")
+    seconds = (int, float, np.integer, np.floating)
+    check("tau_s", tau_s, seconds, "a number of seconds", optional=True)
+    check("dt", dt, seconds, "a number of seconds", optional=True)
     return check_dt((PAPER_DT_S if paper else RK4_DT_S) if dt is None else dt)
 
 

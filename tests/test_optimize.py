@@ -274,7 +274,7 @@ def test_wrong_argument_types_are_type_errors(call, message):
         call()
     assert "\n" not in str(info.value)
     if "problem must" in message:
-        assert "pacing.io.problems.load_problem" in str(info.value)
+        assert "pacing.load_problem(name)" in str(info.value)
 
 
 def test_wrong_problem_type_in_solve(default_optimizer):

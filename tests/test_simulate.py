@@ -595,7 +595,7 @@ def test_wrong_argument_types_are_type_errors(arguments, match):
 
 
 def test_wrong_problem_and_a_file_name_are_type_errors():
-    with pytest.raises(TypeError, match="problem must be a Problem"):
+    with pytest.raises(TypeError, match=r"^simulate: problem must be a pacing\.problem\.Problem"):
         simulate("default")
     with pytest.raises(TypeError, match=r"read it with pacing\.io\.power\.read_power_file"):
         simulate(Problem(), "ride.fit")
