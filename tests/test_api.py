@@ -76,3 +76,178 @@ def test_both_kinds_of_ride_carry_the_common_series():
         assert (
             set(SERIES_NAMES) <= set(frame.columns) and len(frame) == result.series["time_s"].size
         )
+
+
+# ------------------------------------------------------------------------------------------
+# Arguments of the wrong type: a TypeError naming the function and what it expected
+
+RECORDS = {
+    "Comparison",
+    "Lap",
+    "OptimalPacing",
+    "Ride",
+    "SensitivityReport",
+    "SimulationResult",
+    "Split",
+}
+"""Result records the package builds (a user reads them, never constructs them)."""
+
+FIRST_ARGUMENT = {
+    "compare": (lambda bad: pacing.compare(bad, pacing.Problem()), "compare: base must be a "
+                "pacing.problem.Problem (from pacing.load_problem(name)"),
+    "load_problem": (pacing.load_problem, "load_problem: expected a built-in name or the path "
+                     "of a TOML file (str or os.PathLike)"),
+    "optimize": (pacing.optimize, "optimize: problem must be a pacing.problem.Problem"),
+    "read_power_file": (pacing.read_power_file, "read_power_file: path must be a str or "
+                        "os.PathLike"),
+    "sensitivities": (pacing.sensitivities, "sensitivities: problem must be a "
+                      "pacing.problem.Problem"),
+    "simulate": (pacing.simulate, "simulate: problem must be a pacing.problem.Problem"),
+    "with_value": (lambda bad: pacing.with_value(bad, "rider.cda_m2", 0.2),
+                   "with_value: problem must be a pacing.problem.Problem"),
+    "PacingOptimizer": (pacing.PacingOptimizer, "PacingOptimizer: problem must be a "
+                        "pacing.problem.Problem"),
+    "Problem": (pacing.Problem, "Problem: rider must be a pacing.problem.Rider"),
+    # the checked settings name themselves by their keys' prefix
+    "Collocation": (pacing.Collocation, "collocation.intervals must be in [16, 20000] (a whole "
+                    "number)"),
+    "IpoptSettings": (pacing.IpoptSettings, "ipopt.tolerance must be in [1e-14, 0.01] (a "
+                      "number)"),
+    "GenericProfile": (pacing.GenericProfile, "profile.time_s must be a list of numbers [s]"),
+    "PowerProfile": (lambda bad: pacing.PowerProfile(bad, [300.0, 300.0]),
+                     "PowerProfile.time_s must be an array of numbers [s]"),
+}  # fmt: skip
+"""Each exported callable, called with only its first argument wrong, and its message."""
+
+VALID_FIRST = {
+    "load_problem": (None, "default"),
+    "read_power_file": ("default",),
+    "Collocation": (5,),
+    "IpoptSettings": (5, 2.5),
+}
+"""First arguments of the right type (None is the default problem, a str a file name, a
+number a setting out of range)."""
+
+
+def test_every_exported_callable_is_checked_or_a_record():
+    callables = {name for name in pacing.__all__ if callable(getattr(pacing, name))}
+    assert callables == set(FIRST_ARGUMENT) | RECORDS
+
+
+WRONG_FIRST = [
+    (name, bad)
+    for name in sorted(FIRST_ARGUMENT)
+    for bad in (None, "default", 5, 2.5)
+    if bad not in VALID_FIRST.get(name, ())
+]
+
+
+@pytest.mark.parametrize(("name", "bad"), WRONG_FIRST, ids=[f"{n}-{b!r}" for n, b in WRONG_FIRST])
+def test_a_wrong_first_argument_is_a_type_error_naming_the_function(name, bad):
+    call, message = FIRST_ARGUMENT[name]
+    with pytest.raises(TypeError) as info:
+        call(bad)
+    text = str(info.value)
+    assert text.startswith(message) or f": {message}" in text, text
+    assert repr(bad) in text.partition(" got ")[2] and "\n" not in text
+
+
+@pytest.mark.parametrize("name", sorted(RECORDS))
+def test_records_refuse_a_lone_argument_with_their_name(name):
+    with pytest.raises(TypeError, match=f"^{name}\\.__init__\\(\\)"):
+        getattr(pacing, name)("default")
+
+
+@pytest.fixture
+def no_solves(monkeypatch):
+    """Make building or solving any optimiser fail the test."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("an optimiser was built before the arguments were checked")
+
+    monkeypatch.setattr(pacing.PacingOptimizer, "__init__", refuse)
+    monkeypatch.setattr(pacing.PacingOptimizer, "solve", refuse)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"other": "altitude"}, "compare: other must be a pacing.problem.Problem (from "
+         "pacing.load_problem(name), e.g. 'default'), got str 'altitude'"),
+        ({"method": "radau"}, "compare: method must be a pacing.Collocation or None, got str"),
+        ({"base_label": 5}, "compare: base_label must be a string or None, got int 5"),
+        ({"other_label": b"x"}, "compare: other_label must be a string or None, got bytes"),
+        ({"optimizer": "x"}, "compare: optimizer must be a pacing.PacingOptimizer or None"),
+    ],
+)  # fmt: skip
+def test_compare_checks_every_argument_before_any_solve(no_solves, kwargs, message):
+    arguments = {"base": pacing.Problem(), "other": pacing.Problem(), **kwargs}
+    with pytest.raises(TypeError) as info:
+        pacing.compare(**arguments)
+    assert str(info.value).startswith(message) and "\n" not in str(info.value)
+
+
+def test_first_order_difference_and_problem_changes_check_their_arguments(no_solves):
+    from pacing.comparison import Comparison, first_order_difference, problem_changes
+
+    with pytest.raises(
+        TypeError,
+        match=r"^first_order_difference: comparison must be a "
+        r"pacing\.Comparison \(from pacing\.compare\(base, other\)\), got str",
+    ):
+        first_order_difference("default")  # fmt: skip
+    shell = Comparison(None, None, "a", "b", (), False, 0.0)  # type-correct, never solved
+    with pytest.raises(
+        TypeError, match=r"^first_order_difference: relative_step must be a number, got str '0.01'"
+    ):
+        first_order_difference(shell, relative_step="0.01")  # fmt: skip
+    with pytest.raises(ValueError, match=r"relative_step must be in \(0, 1\], got 0"):
+        first_order_difference(shell, relative_step=0)
+    with pytest.raises(TypeError, match=r"^first_order_difference: optimizer must be a "):
+        first_order_difference(shell, optimizer=pacing.Problem())
+    with pytest.raises(TypeError, match=r"^problem_changes: other must be a pacing\.problem"):
+        problem_changes(pacing.Problem(), "altitude")
+    with pytest.raises(TypeError, match=r"^problem_changes: base must be a pacing\.problem"):
+        problem_changes(None, pacing.Problem())
+
+
+def test_with_value_checks_key_and_value():
+    problem = pacing.Problem()
+    with pytest.raises(
+        TypeError,
+        match=r"^with_value: key must be a 'section.field' string "
+        r"such as 'rider.cda_m2', got int 5$",
+    ):
+        pacing.with_value(problem, 5, 1)  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"^with_value: unknown section 'rdier' in 'rdier.cda_m2' "
+        r"\(known sections: rider, bike, environment, velodrome, event, profile\)$",
+    ):
+        pacing.with_value(problem, "rdier.cda_m2", 0.2)  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"^with_value: unknown key 'rider.cda' \(known keys of "
+        r"rider: mass_kg, cda_m2, height_m, .*\)$",
+    ) as info:
+        pacing.with_value(problem, "rider.cda", 0.2)  # fmt: skip
+    assert "optimal_cadence_rpm" in str(info.value) and "\n" not in str(info.value)
+    # A value of the wrong type gets the section's own one-line message.
+    with pytest.raises(ValueError, match=r"^rider.cda_m2 must be in \[0.05, 1\], got '0.2'$"):
+        pacing.with_value(problem, "rider.cda_m2", "0.2")
+    with pytest.raises(ValueError, match=r"^bike.chainring_teeth must be a whole number"):
+        pacing.with_value(problem, "bike.chainring_teeth", [60])
+    with pytest.raises(ValueError, match=r"^profile.time_s must be a list of numbers \[s\]"):
+        pacing.with_value(problem, "profile.time_s", 0.0)
+    assert pacing.with_value(problem, "rider.cda_m2", 0.2).rider.cda_m2 == 0.2
+
+
+def test_sensitivities_name_themselves_for_a_wrong_power():
+    with pytest.raises(
+        TypeError,
+        match=r"^sensitivities: power must be a PowerProfile, a "
+        r"GenericProfile, the path of a FIT or CSV power file, or None, got int 5",
+    ):
+        pacing.sensitivities(pacing.Problem(), 5)  # fmt: skip
+    with pytest.raises(TypeError, match=r"^simulate: power must be .* got list \[300\]"):
+        pacing.simulate(pacing.Problem(), [300])
