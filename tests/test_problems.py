@@ -171,8 +171,8 @@ def test_overrides():
     ("item", "message"),
     [
         ("rider.cda=0.2", r"unknown key 'rider.cda'"),
-        ("cda_m2=0.2", "expected SECTION.KEY=VALUE"),
-        ("rider.cda_m2", "expected SECTION.KEY=VALUE"),
+        ("cda_m2=0.2", "^override 'cda_m2=0.2' must be SECTION.KEY=VALUE"),
+        ("rider.cda_m2", "^override 'rider.cda_m2' must be SECTION.KEY=VALUE"),
         ("ryder.cda_m2=0.2", "unknown section 'ryder'"),
         ("rider.cda_m2=2", r"rider.cda_m2 must be in \[0.05, 1\], got 2"),
         ("rider.cda_m2=fast", r"rider.cda_m2 must be in .* got 'fast'"),
@@ -181,8 +181,25 @@ def test_overrides():
     ],
 )
 def test_bad_overrides(item, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=message) as info:
         load_problem(overrides=[item])
+    assert "--set" not in str(info.value)  # the loader's words read right from Python too
+
+
+def test_source_notes_may_be_overridden_as_in_a_file():
+    # The README: any table may carry source and <key>_source strings.
+    problem = load_problem(
+        overrides=["velodrome.bend_radius_m_source=x", 'rider.source="lab test, 2024"']
+    )
+    assert problem == load_problem()  # notes only: nothing the model uses changes
+    with pytest.raises(
+        ValueError,
+        match=r"^override velodrome.bend_radius_m_source=5: 'velodrome.bend_radius_m_source' "
+        r"must be a string, got 5$",
+    ):
+        load_problem(overrides=["velodrome.bend_radius_m_source=5"])
+    with pytest.raises(ValueError, match=r"unknown key 'rider.foo_source'"):
+        load_problem(overrides=["rider.foo_source=x"])
 
 
 @pytest.mark.parametrize(
@@ -261,13 +278,13 @@ def test_deeply_nested_toml_is_a_value_error(tmp_path):
     path = write(tmp_path, "x = " + "{a = " * 2000 + "1" + "}" * 2000 + "\n", "tables.toml")
     with pytest.raises(ValueError, match="nested too deeply"):
         load_velodrome(path)
-    with pytest.raises(ValueError, match=r"^--set 'profile.power_w=\[\[\[.*characters\): arrays"):
+    with pytest.raises(ValueError, match=r"^override 'profile.power_w=\[\[\[.*characters\): arrays"):
         load_problem(overrides=["profile.power_w=" + "[" * 2000 + "]" * 2000])
 
 
 def test_override_value_on_two_lines():
     # Parsed as TOML, the second line would set rider.mass_kg unseen.
-    with pytest.raises(ValueError, match=r"^--set 'rider.cda_m2=0.2\\nrider.mass_kg = 5': a value"):
+    with pytest.raises(ValueError, match=r"^override 'rider.cda_m2=0.2\\nrider.mass_kg = 5': a value"):
         load_problem(overrides=["rider.cda_m2=0.2\nrider.mass_kg = 5"])
 
 
@@ -345,7 +362,7 @@ def test_values_of_the_wrong_kind_name_the_key(tmp_path, edit, message):
     ],
 )
 def test_bad_override_values_blame_the_override(item, message):
-    with pytest.raises(ValueError, match="^" + re.escape(f"--set {item}: ") + message) as info:
+    with pytest.raises(ValueError, match="^" + re.escape(f"override {item}: ") + message) as info:
         load_problem(overrides=[item])
     assert "default.toml" not in str(info.value) and "\n" not in str(info.value)
 
@@ -372,27 +389,27 @@ def test_the_file_is_blamed_for_its_own_errors(tmp_path):
     with pytest.raises(ValueError, match=re.escape(f"{path}: rider.mass_kg must be in")):
         load_problem(path, ["rider.cda_m2=0.25"])
     # An override that fixes the file's error, then one that makes another.
-    with pytest.raises(ValueError, match=r"^--set rider.cp_w=5000: rider.cp_w must be in"):
+    with pytest.raises(ValueError, match=r"^override rider.cp_w=5000: rider.cp_w must be in"):
         load_problem(path, ["rider.mass_kg=70", "rider.cp_w=5000"])
 
 
 def test_eq15_override_replaces_the_files_cda():
     with pytest.raises(
         ValueError,
-        match=r"^--set rider.height_m=1.8: 'rider.height_m' needs 'rider.drag_coefficient' as "
+        match=r"^override rider.height_m=1.8: 'rider.height_m' needs 'rider.drag_coefficient' as "
         r"well for eq. 15's frontal area \(or give 'rider.cda_m2' instead of both\)$",
     ):
         load_problem(overrides=["rider.height_m=1.8"])
     with pytest.warns(
         UserWarning,
-        match=r"--set rider.height_m=1.8, rider.drag_coefficient=0.6: eq. 15's frontal area "
+        match=r"override rider.height_m=1.8, rider.drag_coefficient=0.6: eq. 15's frontal area "
         r"replaces the rider.cda_m2 = 0.19 of .*default.toml$",
     ):
         rider = load_problem(overrides=["rider.height_m=1.8", "rider.drag_coefficient=0.6"]).rider
     assert rider.cda_m2 is None and rider.height_m == 1.8 and rider.drag_coefficient == 0.6
     with pytest.raises(
         ValueError,
-        match=r"^--set 'rider.cda_m2=0.2' and --set 'rider.height_m=1.8': give either "
+        match=r"^overrides 'rider.cda_m2=0.2' and 'rider.height_m=1.8': give either "
         r"rider.cda_m2 or rider.height_m with rider.drag_coefficient, not both$",
     ):
         load_problem(overrides=["rider.cda_m2=0.2", "rider.height_m=1.8"])

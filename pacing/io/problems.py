@@ -8,7 +8,8 @@ values came from. ``[velodrome]`` may name a built-in or file velodrome with
 
 An unknown key, a missing required key or a value out of range is a ``ValueError`` whose
 one-line message names the file and the key; when the value came from an override
-(``pacing --set``), the message names the override instead of the file. An argument of the
+(``pacing --set``, or ``overrides`` of :func:`load_problem`), the message names the override
+(``"override rider.cp_w=5000: ..."``) instead of the file. An argument of the
 wrong type (a path that is not a string, overrides that are not a list of strings) is a
 ``TypeError``.
 """
@@ -196,7 +197,8 @@ _EQ15_RIDER_KEYS = tuple(f"rider.{key}" for key in _EQ15_KEYS)
 def apply_overrides(data: dict[str, Any], overrides: list[str], where: str) -> dict[str, Any]:
     """Apply ``SECTION.KEY=VALUE`` overrides to raw problem data (before it is checked).
 
-    Values are TOML, or a bare string if they do not parse. An override of
+    Values are TOML, or a bare string if they do not parse. The notes a file may carry
+    (``source`` and ``<key>_source``, strings) may be overridden as well. An override of
     ``rider.height_m`` or ``rider.drag_coefficient`` asks for eq. 15's frontal area, so it
     wins over the data's ``rider.cda_m2``, which is dropped (:func:`load_problem` warns when
     it does so); both eq. 15 keys are then needed, and an override of ``rider.cda_m2`` with
@@ -218,20 +220,21 @@ def apply_overrides(data: dict[str, Any], overrides: list[str], where: str) -> d
         key, sep, text = item.partition("=")
         section, dot, name = key.strip().partition(".")
         if not sep or not dot or not name:
-            raise ValueError(f"--set {shown}: expected SECTION.KEY=VALUE, e.g. rider.cda_m2=0.19")
+            raise ValueError(f"override {shown} must be SECTION.KEY=VALUE, e.g. rider.cda_m2=0.19")
         if section not in SECTIONS:
             raise ValueError(
-                f"--set {shown}: unknown section {section!r} (known: {', '.join(SECTIONS)})"
+                f"override {shown}: unknown section {section!r} (known: {', '.join(SECTIONS)})"
             )
         allowed = field_names(SECTIONS[section]) + (["preset"] if section == "velodrome" else [])
-        if name not in allowed:
+        notes = ["source", *(f"{key}_source" for key in field_names(SECTIONS[section]))]
+        if name not in allowed and name not in notes:
             raise ValueError(
-                f"--set {shown}: unknown key '{section}.{name}' (known keys: {', '.join(allowed)})"
+                f"override {shown}: unknown key '{section}.{name}' (known keys: {', '.join(allowed)})"
             )
         try:
             value = _parse_value(text.strip())
         except ValueError as exc:
-            raise ValueError(f"--set {shown}: {exc}") from None
+            raise ValueError(f"override {shown}: {exc}") from None
         table = data.setdefault(section, {})
         if not isinstance(table, dict):
             raise ValueError(f"{where}: '{section}' must be a table, got {table!r}")
@@ -242,7 +245,7 @@ def apply_overrides(data: dict[str, Any], overrides: list[str], where: str) -> d
             eq15_items.append(item)
     if eq15_items and cda_items:
         raise ValueError(
-            f"--set {_shown(cda_items[0])} and --set {_shown(eq15_items[0])}: give either "
+            f"overrides {_shown(cda_items[0])} and {_shown(eq15_items[0])}: give either "
             f"rider.cda_m2 or rider.height_m with rider.drag_coefficient, not both"
         )
     if eq15_items:
@@ -325,7 +328,7 @@ def _blame(error: ValueError, data, overrides: list[str], where: str, base_dir: 
                 if k == 0:
                     return error
                 detail = message.removeprefix(f"{where}: ")
-                return ValueError(f"--set {_shown(overrides[k - 1], quoted=False)}: {detail}")
+                return ValueError(f"override {_shown(overrides[k - 1], quoted=False)}: {detail}")
     return error
 
 
@@ -337,7 +340,7 @@ def _warn_dropped_cda(data, overrides: list[str], where: str) -> None:
     items = [item for item in overrides if item.partition("=")[0].strip() in _EQ15_RIDER_KEYS]
     if items:
         warnings.warn(
-            f"--set {', '.join(items)}: eq. 15's frontal area replaces the rider.cda_m2 = "
+            f"override {', '.join(items)}: eq. 15's frontal area replaces the rider.cda_m2 = "
             f"{rider['cda_m2']!r} of {where}",
             UserWarning,
             stacklevel=3,
@@ -368,7 +371,7 @@ def load_problem(
         If ``name_or_path`` is not a str or os.PathLike, or ``overrides`` not a list of
         strings.
     ValueError
-        One line naming the file and the key, or the override (``--set ITEM: ...``) when
+        One line naming the file and the key, or the override (``override ITEM: ...``) when
         the bad value came from it.
 
     Warns
