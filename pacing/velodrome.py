@@ -173,6 +173,19 @@ def banking(
     return straight_banking + (bend_banking - straight_banking) * (1 - b.cos(math.pi * ramp)) / 2
 
 
+def _shown_beyond(value: float, limit: float, *, below: bool) -> str:
+    """``value`` with two decimals, or as many more as keep it below (or above) ``limit``.
+
+    So that a message's numbers stay true: a straight of 0.9996 m is not "1.00 m long"
+    when it must be at least 1 m.
+    """
+    for digits in range(2, 10):
+        text = f"{value:.{digits}f}"
+        if (float(text) < limit) if below else (float(text) > limit):
+            return text
+    return repr(value)
+
+
 @dataclass(frozen=True)
 class Velodrome:
     """A velodrome's lap along the wheel path (measurement line).
@@ -225,11 +238,13 @@ class Velodrome:
                 f"come out negative ({self.arc_length_m:.2f} m)"
             )
         if self.straight_length_m < 0:
+            bends = self.lap_length_m - 2 * self.straight_length_m
+            needed = _shown_beyond(bends, float(f"{self.lap_length_m:g}"), below=False)
             raise ValueError(
                 f"velodrome geometry gives negative straights ({self.straight_length_m:.2f} m): "
                 f"lap_length_m = {self.lap_length_m:g} is too short for bend_radius_m = "
                 f"{self.bend_radius_m:g} and transition_length_m = {self.transition_length_m:g} "
-                f"(needs at least {self.lap_length_m - 2 * self.straight_length_m:.2f} m)"
+                f"(needs at least {needed} m)"
             )
         self._check_region_lengths()
         for field_name in ("name", "source"):
@@ -249,13 +264,15 @@ class Velodrome:
             )
         if self.straight_length_m < MIN_REGION_LENGTH_M:
             bends = self.lap_length_m - 2 * self.straight_length_m
+            shortest = bends + 2 * MIN_REGION_LENGTH_M
+            straight = _shown_beyond(self.straight_length_m, MIN_REGION_LENGTH_M, below=True)
+            lap = _shown_beyond(shortest, float(f"{self.lap_length_m:g}"), below=False)
             raise ValueError(
-                f"velodrome: the straights are {self.straight_length_m:.2f} m long: "
+                f"velodrome: the straights are {straight} m long: "
                 f"lap_length_m = {self.lap_length_m:g} m leaves that much after two bends of "
                 f"{bends / 2:.2f} m (bend_radius_m = {self.bend_radius_m:g} m, "
                 f"transition_length_m = {self.transition_length_m:g} m); each straight must be "
-                f"at least {MIN_REGION_LENGTH_M:g} m (a lap of at least "
-                f"{bends + 2 * MIN_REGION_LENGTH_M:.2f} m)"
+                f"at least {MIN_REGION_LENGTH_M:g} m (a lap of at least {lap} m)"
             )
 
     @property

@@ -1,6 +1,7 @@
 """Velodrome geometry: closure, turning, continuity and validation."""
 
 import math
+import re
 
 import casadi as ca
 import numpy as np
@@ -132,6 +133,20 @@ def test_straights_of_zero_length_are_refused():
     ):
         Velodrome(lap_length_m=2 * math.pi * 22.0 + 34.0)
     assert Velodrome(lap_length_m=174.3).straight_length_m > 1.0
+
+
+def test_a_lap_just_too_short_is_told_in_true_numbers():
+    # Bends of 2 pi 22 + 34 = 172.2300768 m: a 174.23 m lap leaves straights of 0.99996 m,
+    # which two decimals would round to "1.00 m", and needs a lap of 174.2300768 m.
+    bends = 2 * math.pi * 22.0 + 34.0
+    with pytest.raises(ValueError) as info:
+        Velodrome(lap_length_m=174.23)
+    message = str(info.value)
+    straight = float(re.search(r"the straights are ([0-9.]+) m long", message)[1])
+    shortest = float(re.search(r"a lap of at least ([0-9.]+) m", message)[1])
+    assert straight < 1.0 and shortest > 174.23  # as the sentence says
+    assert straight == pytest.approx((174.23 - bends) / 2, abs=1e-5)
+    assert shortest == pytest.approx(bends + 2.0, abs=1e-4)
 
 
 @pytest.mark.parametrize("field", ["name", "source"])
