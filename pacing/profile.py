@@ -9,6 +9,7 @@ what a simulation rides. Nothing here reads files.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import numbers
 import os
@@ -37,10 +38,16 @@ __all__ = [
     "PowerSource",
     "check_power_argument",
     "check_power_samples",
+    "format_watts",
     "highest_mean_power",
     "power_source",
     "profile_hold_s",
 ]
+
+
+def format_watts(power_w: float) -> str:
+    """A power [W] for a message: whole watts (``"3100"``), or 4 digits when huge (``"1e+300"``)."""
+    return f"{power_w:.0f}" if abs(power_w) < 1e6 else f"{power_w:.4g}"
 
 
 def check_power_samples(prefix: str, time_s: np.ndarray, power_w: np.ndarray) -> None:
@@ -90,10 +97,8 @@ def _as_samples(name: str, values, unit: str) -> np.ndarray:
     """A float copy of ``values``; ArgumentTypeError unless it is an array of numbers."""
     array = None
     if not isinstance(values, str | bytes) and values is not None:
-        try:
+        with contextlib.suppress(TypeError, ValueError):  # strings or ragged lists in it
             array = np.array(values, dtype=float)
-        except (TypeError, ValueError):  # strings, None or ragged lists in it
-            pass
     if array is None or array.ndim == 0:
         raise ArgumentTypeError(
             f"PowerProfile.{name} must be an array of numbers [{unit}], got {shown(values)}"
@@ -421,8 +426,8 @@ class GenericProfile:
         mean, start = highest_mean_power(*held, SUSTAINED_WINDOW_S)
         if mean > MAX_SUSTAINED_POWER_W:
             raise ValueError(
-                f"profile.power_w holds a mean of {mean:.0f} W over the {SUSTAINED_WINDOW_S:g} s "
-                f"from t = {start:g} s (the last power is held), above the "
+                f"profile.power_w holds a mean of {format_watts(mean)} W over the "
+                f"{SUSTAINED_WINDOW_S:g} s from t = {start:g} s (the last power is held), above the "
                 f"{MAX_SUSTAINED_POWER_W:g} W sustained bound"
             )
 

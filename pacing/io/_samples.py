@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from pacing.profile import (
     SUSTAINED_WINDOW_S,
     PowerProfile,
+    format_watts,
     highest_mean_power,
 )
 
@@ -93,7 +94,7 @@ def check_power(
     if mean > bounds.max_sustained_power_w:
         first = int(np.searchsorted(time_s, start))
         raise ValueError(
-            f"{path}: mean power {mean:.0f} W over the {SUSTAINED_WINDOW_S:g} s from "
+            f"{path}: mean power {format_watts(mean)} W over the {SUSTAINED_WINDOW_S:g} s from "
             f"{place(first) if time_s[first] == start else f't = {start:g} s'} is above the "
             f"{bounds.max_sustained_power_w:g} W sustained bound; if the file is right, raise "
             f"the bound (--max-sustained-power W on the command line, max_sustained_power_w= "

@@ -229,7 +229,8 @@ def apply_overrides(data: dict[str, Any], overrides: list[str], where: str) -> d
         notes = ["source", *(f"{key}_source" for key in field_names(SECTIONS[section]))]
         if name not in allowed and name not in notes:
             raise ValueError(
-                f"override {shown}: unknown key '{section}.{name}' (known keys: {', '.join(allowed)})"
+                f"override {shown}: unknown key '{section}.{name}' (known keys: "
+                f"{', '.join(allowed)})"
             )
         try:
             value = _parse_value(text.strip())
