@@ -427,8 +427,8 @@ class GenericProfile:
         if mean > MAX_SUSTAINED_POWER_W:
             raise ValueError(
                 f"profile.power_w holds a mean of {format_watts(mean)} W over the "
-                f"{SUSTAINED_WINDOW_S:g} s from t = {start:g} s (the last power is held), above the "
-                f"{MAX_SUSTAINED_POWER_W:g} W sustained bound"
+                f"{SUSTAINED_WINDOW_S:g} s from t = {start:g} s (the last power is held), above "
+                f"the {MAX_SUSTAINED_POWER_W:g} W sustained bound"
             )
 
     def power_at(self, time_s: ArrayLike) -> np.ndarray:

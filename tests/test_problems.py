@@ -278,13 +278,17 @@ def test_deeply_nested_toml_is_a_value_error(tmp_path):
     path = write(tmp_path, "x = " + "{a = " * 2000 + "1" + "}" * 2000 + "\n", "tables.toml")
     with pytest.raises(ValueError, match="nested too deeply"):
         load_velodrome(path)
-    with pytest.raises(ValueError, match=r"^override 'profile.power_w=\[\[\[.*characters\): arrays"):
+    with pytest.raises(
+        ValueError, match=r"^override 'profile.power_w=\[\[\[.*characters\): arrays"
+    ):
         load_problem(overrides=["profile.power_w=" + "[" * 2000 + "]" * 2000])
 
 
 def test_override_value_on_two_lines():
     # Parsed as TOML, the second line would set rider.mass_kg unseen.
-    with pytest.raises(ValueError, match=r"^override 'rider.cda_m2=0.2\\nrider.mass_kg = 5': a value"):
+    with pytest.raises(
+        ValueError, match=r"^override 'rider.cda_m2=0.2\\nrider.mass_kg = 5': a value"
+    ):
         load_problem(overrides=["rider.cda_m2=0.2\nrider.mass_kg = 5"])
 
 
