@@ -134,9 +134,10 @@ def _interrupts() -> Iterator[list[int]]:
 
     CasADi turns the KeyboardInterrupt it sees into an IPOPT status
     (:data:`INTERRUPTED`), so the caller could not tell it from a failed solve. In the main
-    thread, while the block runs, SIGINT is recorded in the yielded list and then raised as
-    KeyboardInterrupt (which makes CasADi stop iterating); the previous handler is restored
-    afterwards. Elsewhere (signals reach the main thread only) nothing changes.
+    thread, while the block runs, SIGINT is recorded in the yielded list, passed on to the
+    previous handler if it is a Python function, and raised as KeyboardInterrupt (which makes
+    CasADi stop iterating); the previous handler is restored afterwards. Elsewhere (signals
+    reach the main thread only) nothing changes.
     """
     received: list[int] = []
     if threading.current_thread() is not threading.main_thread():
@@ -149,6 +150,8 @@ def _interrupts() -> Iterator[list[int]]:
 
     def record(signum, frame):
         received.append(signum)
+        if callable(previous):  # chain: the command's own record of Ctrl-C (or Python's)
+            previous(signum, frame)
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, record)
@@ -161,7 +164,11 @@ def _interrupts() -> Iterator[list[int]]:
 def _run(solver: ca.Function, args: dict[str, Any]) -> dict[str, Any]:
     """Call ``solver``; raise KeyboardInterrupt if Ctrl-C stopped it."""
     with _interrupts() as received:
-        sol = solver(**args)
+        try:
+            sol = solver(**args)
+        except RuntimeError:  # CasADi wraps a KeyboardInterrupt it met in a Function call
+            if not received:
+                raise
     if received:
         status = str(solver.stats().get("return_status", "unknown"))
         raise KeyboardInterrupt(f"optimisation interrupted ({status})")

@@ -1,9 +1,12 @@
 """The ``pacing`` command, run in-process: output, files written, and one-line errors."""
 
+import contextlib
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -176,6 +179,109 @@ def test_ctrl_c_while_the_parser_is_built_is_interrupted_130(capsys, monkeypatch
     monkeypatch.setattr(pacing.cli, "build_parser", interrupted)
     status, _, err = run(capsys, "track")
     assert status == 130 and err == "pacing: interrupted\n"
+
+
+def _interrupted_after(delay_s, *argv):
+    """Run ``python -m pacing argv``, send it SIGINT after ``delay_s``; (status, stderr)."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pacing", *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+        # A background job of a non-interactive shell starts with SIGINT ignored.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    time.sleep(delay_s)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    return process.returncode, err
+
+
+def assert_interrupted(status, err, where):
+    assert status == 130, (where, status, err)
+    assert err.endswith("\npacing: interrupted\n") or err == "pacing: interrupted\n", (where, err)
+    assert err.count("pacing:") == 1, (where, err)  # not a warning nor a result line
+    assert "Traceback" not in err and "internal error" not in err, (where, err)
+
+
+# Measured on a 2-core machine, from the start of `optimize --intervals 1200` (6.4 s in all):
+# our code runs from ~0.05 s, numpy and CasADi load until ~0.17 s, the mesh (knot_positions,
+# where CasADi's bindings swallowed the KeyboardInterrupt: exit 0) is built from 0.21 to
+# 0.45 s, the NLP until ~1.35 s, then IPOPT iterates until the end.
+@pytest.mark.parametrize(
+    ("delay_s", "where"), [(0.12, "imports"), (0.3, "mesh build"), (1.8, "IPOPT iterations")]
+)
+def test_a_real_ctrl_c_during_optimize_exits_130(delay_s, where):
+    status, err = _interrupted_after(delay_s, "optimize", "--intervals", "1200")
+    assert_interrupted(status, err, where)
+
+
+def test_a_real_ctrl_c_during_the_second_solve_of_compare_exits_130():
+    # compare default altitude: the second (warm) solve runs from ~1.1 s to ~1.6 s.
+    status, err = _interrupted_after(1.3, "compare", "default", "altitude")
+    assert_interrupted(status, err, "second solve")
+
+
+def test_an_interrupt_a_library_swallowed_still_exits_130(capsys, monkeypatch):
+    import warnings
+
+    from pacing.cli import track
+
+    def swallowed(args):
+        warnings.warn("a warning of the run", RuntimeWarning, stacklevel=1)
+        with contextlib.suppress(KeyboardInterrupt):  # as CasADi's bindings do
+            signal.raise_signal(signal.SIGINT)
+        print("carried on")
+        return 0
+
+    monkeypatch.setattr(track, "run", swallowed)
+    before = signal.getsignal(signal.SIGINT)
+    status, _, err = run(capsys, "track")
+    assert status == 130 and err == "pacing: interrupted\n"  # and no warning line
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_solve_error_after_an_interrupt_is_interrupted(capsys, monkeypatch):
+    # CasADi turns a KeyboardInterrupt in a Function call into a RuntimeError.
+    from pacing.cli import track
+
+    def wrapped(args):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            raise RuntimeError("Error in Function::call for 'pacing_warm'") from None
+        return 0
+
+    monkeypatch.setattr(track, "run", wrapped)
+    status, _, err = run(capsys, "track")
+    assert status == 130 and err == "pacing: interrupted\n"
+
+
+def test_the_optimisers_interrupt_handler_chains_to_the_commands():
+    # pacing.optimization installs its own SIGINT handler around IPOPT: a Ctrl-C there is
+    # recorded by the command too, and a RuntimeError CasADi made of it is an interrupt.
+    from pacing.cli._boundary import record_interrupts
+    from pacing.optimization import _run
+
+    class Solver:
+        def __call__(self, **args):
+            try:
+                signal.raise_signal(signal.SIGINT)
+            except KeyboardInterrupt:
+                raise RuntimeError("Error in Function::call for 'pacing_warm'") from None
+
+        def stats(self):
+            return {"return_status": "NonIpopt_Exception_Thrown"}
+
+    before = signal.getsignal(signal.SIGINT)
+    with (
+        record_interrupts() as received,
+        pytest.raises(KeyboardInterrupt, match="optimisation interrupted"),
+    ):
+        _run(Solver(), {})
+    assert received == [signal.SIGINT]
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def test_importing_the_command_loads_no_heavy_library():

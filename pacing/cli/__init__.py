@@ -16,12 +16,20 @@ boundary, so that a Ctrl-C while they load is reported like any other.
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 
 from pacing import __version__
 from pacing.cli import compare, optimize, report, sensitivity, simulate, track
-from pacing.cli._boundary import outcome, say
-from pacing.cli._common import EXIT_BAD_INPUT, EXIT_OK, ArgumentParser, CommandError, one_line
+from pacing.cli._boundary import INTERRUPTED, outcome, record_interrupts, say
+from pacing.cli._common import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    ArgumentParser,
+    CommandError,
+    one_line,
+)
 from pacing.cli._paths import check_paths
 
 COMMANDS = (track, simulate, optimize, sensitivity, report, compare)
@@ -59,17 +67,12 @@ def _run(argv: list[str] | None) -> int:
     return args.func(args)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the ``pacing`` command and return its exit status; never raises.
+def _attempt(argv: list[str] | None) -> tuple[int, list[str]]:
+    """Run the command; its exit status and the lines to print on stderr.
 
-    Warnings are collected while the command runs and printed at its end, one
-    ``pacing: warning:`` line each (repeats once), unless the input is refused (exit 2: the
-    error is then the only line on stderr).
-
-    Parameters
-    ----------
-    argv : list of str, optional
-        The arguments after ``pacing``; default ``sys.argv[1:]``.
+    Warnings are collected while the command runs, one ``pacing: warning:`` line each
+    (repeats once), printed unless the input was refused or the run interrupted (the error
+    is then the only line).
     """
     message = None
     with warnings.catch_warnings(record=True) as caught:
@@ -78,11 +81,36 @@ def main(argv: list[str] | None = None) -> int:
             status = _run(argv)
         except (KeyboardInterrupt, Exception) as exc:
             status, message = outcome(exc)
-    if status != EXIT_BAD_INPUT:
-        for text in dict.fromkeys(one_line(w.message) for w in caught):
-            say(f"pacing: warning: {text}")
-    if message:
-        say(message)
+    lines = []
+    if status not in (EXIT_BAD_INPUT, EXIT_INTERRUPTED):
+        texts = dict.fromkeys(one_line(w.message) for w in caught)
+        lines = [f"pacing: warning: {text}" for text in texts]
+    return status, lines + ([message] if message else [])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``pacing`` command and return its exit status; never raises.
+
+    A Ctrl-C at any moment of the run (SIGINT in the main thread) makes it exit 130 with the
+    one line ``pacing: interrupted``, even if a library swallowed the KeyboardInterrupt and
+    the command carried on (:func:`pacing.cli._boundary.record_interrupts`).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``pacing``; default ``sys.argv[1:]``.
+    """
+    with record_interrupts() as interrupts:
+        try:
+            status, lines = _attempt(argv)
+            if interrupts:
+                status, lines = EXIT_INTERRUPTED, [INTERRUPTED]
+            for line in lines:
+                say(line)
+        except KeyboardInterrupt:  # while the outcome was worked out or printed
+            status = EXIT_INTERRUPTED
+            with contextlib.suppress(KeyboardInterrupt):
+                say(INTERRUPTED)
     return status
 
 

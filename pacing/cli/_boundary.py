@@ -19,6 +19,11 @@ OSError, OverflowError
 any other Exception (a bug) 1       ``pacing: internal error: <Class>: <message> (...)``
 ==========================  ======  ==========================================================
 
+A Ctrl-C is recorded by :func:`record_interrupts` for the whole run, because CasADi's
+bindings may swallow the KeyboardInterrupt it raises (in Python code CasADi calls, or in a
+Function call): whatever the command then did, an interrupted run ends with 130 and only
+``pacing: interrupted``.
+
 Messages are folded to one line. With ``PACING_TRACEBACK=1`` in the environment the traceback
 of a bad-input or internal error is printed first, for debugging.
 
@@ -32,9 +37,11 @@ from __future__ import annotations
 import contextlib
 import csv
 import os
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 from pacing.cli._common import (
     EXIT_BAD_INPUT,
@@ -45,10 +52,20 @@ from pacing.cli._common import (
     one_line,
 )
 
-__all__ = ["BAD_INPUT_ERRORS", "outcome", "say", "silence_stdout"]
+__all__ = [
+    "BAD_INPUT_ERRORS",
+    "INTERRUPTED",
+    "outcome",
+    "record_interrupts",
+    "say",
+    "silence_stdout",
+]
 
 BAD_INPUT_ERRORS = (ValueError, TypeError, OSError, OverflowError)
 """Exceptions that mean the input was refused (UnicodeError and TOML errors are ValueErrors)."""
+
+INTERRUPTED = "pacing: interrupted"
+"""The one line on stderr of an interrupted run (exit status 130)."""
 
 TRACEBACK_VARIABLE = "PACING_TRACEBACK"
 """Environment variable that, set to 1, prints the traceback of an error before its line."""
@@ -73,6 +90,35 @@ def silence_stdout() -> None:
         pass  # stdout is no file descriptor (captured in-process): nothing to flush at exit
 
 
+@contextlib.contextmanager
+def record_interrupts() -> Iterator[list[int]]:
+    """Record every Ctrl-C (SIGINT) while the block runs, and raise KeyboardInterrupt for it.
+
+    The yielded list gets one entry per SIGINT, so the caller knows of an interrupt even when
+    the KeyboardInterrupt was swallowed on its way out. The previous handler is restored at
+    the end. Outside the main thread (signals reach the main thread only), or when SIGINT is
+    ignored or handled outside Python, nothing is installed and the list stays empty.
+    """
+    received: list[int] = []
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or previous in (
+        signal.SIG_IGN,
+        None,
+    ):
+        yield received
+        return
+
+    def record(signum, frame):
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, record)
+    try:
+        yield received
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _message(exc: BaseException) -> str:
     text = one_line(exc)
     return text or type(exc).__name__
@@ -90,7 +136,7 @@ def _broken_pipe(exc: BaseException) -> tuple[int, str | None]:
 
 
 def _interrupted(exc: BaseException) -> tuple[int, str | None]:
-    return EXIT_INTERRUPTED, "pacing: interrupted"
+    return EXIT_INTERRUPTED, INTERRUPTED
 
 
 def _command_error(exc: BaseException) -> tuple[int, str | None]:
