@@ -490,6 +490,82 @@ def test_report_directory_holding_an_input_is_refused(capsys, tmp_path):
     assert splits.read_text().startswith("distance_m,time_s\n250,21.9")
 
 
+def _no_work(*args, **kwargs):
+    raise AssertionError("did the work before checking the paths")
+
+
+def test_output_onto_a_built_in_problem_is_refused(capsys, tmp_path, monkeypatch):
+    # `--problem altitude --json <package>/problems/altitude.toml` overwrote the built-in file.
+    import shutil
+
+    import pacing.io.problems
+    import pacing.optimization
+
+    builtin = tmp_path / "problems"  # a copy, so the package's own files are never at risk
+    shutil.copytree(REPO / "pacing" / "problems", builtin)
+    monkeypatch.setattr(
+        pacing.io.problems, "_builtin_dir", lambda kind="": builtin / kind if kind else builtin
+    )
+    monkeypatch.setattr(pacing.optimization.PacingOptimizer, "solve", _no_work)
+    altitude, default = (builtin / "altitude.toml").read_text(), (builtin / "default.toml")
+    cases = [
+        (
+            ["optimize", "--problem", "altitude", "--json", str(builtin / "altitude.toml")],
+            "altitude",
+        ),
+        (["optimize", "--csv", str(default)], "the default problem"),
+        (
+            [
+                "track",
+                "--velodrome",
+                "milton",
+                "--plot",
+                str(builtin / "velodromes" / "milton.toml"),
+            ],
+            "milton",
+        ),
+    ]
+    for argv, named in cases:
+        status, _, err = run(capsys, *argv)
+        assert status == 2 and one_error_line(err) and "refusing to overwrite" in err, err
+        assert named in err
+    assert (builtin / "altitude.toml").read_text() == altitude
+    assert default.read_text() == (REPO / "pacing" / "problems" / "default.toml").read_text()
+
+
+def test_report_out_empty_is_refused_not_the_current_directory(capsys, tmp_path, monkeypatch):
+    import pacing.analysis
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(pacing.analysis, "analyse", _no_work)
+    Path("lap_schedule.csv").write_text("distance_m,time_s\n250,21.9\n4000,253.1\n")
+    status, _, err = run(capsys, "report", "--splits", "lap_schedule.csv", "--out", "")
+    assert status == 2 and one_error_line(err) and "--out ''" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lap_schedule.csv"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["simulate", "--power", ""], "--power"),
+        (["simulate", "--problem", ""], "--problem"),
+        (["track", "--velodrome", ""], "--velodrome"),
+        (["simulate", "--json", ""], "--json"),
+        (["compare", ""], "BASE"),
+        (["compare", "default", ""], "OTHER"),
+    ],
+)
+def test_a_path_given_as_an_empty_string_is_bad_input(capsys, monkeypatch, argv, flag):
+    import pacing.comparison
+    import pacing.simulation
+
+    monkeypatch.setattr(pacing.simulation, "simulate", _no_work)
+    monkeypatch.setattr(pacing.comparison, "compare", _no_work)
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and one_error_line(err) and out == "", err
+    assert f"{flag} '': an empty string names no file" in err
+
+
 # --------------------------------------------------------------------------------------------
 # track applies --problem and --set; simulate's --dt has a floor
 

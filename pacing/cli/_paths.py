@@ -2,8 +2,11 @@
 
 The rules:
 
+- a path option given as an empty string is refused (it names no file; ``--out ''`` would
+  write into the current directory);
 - an output (``--json``, ``--csv``, ``--plot``) never overwrites an input (``--problem``,
-  ``--velodrome``, ``--power``, ``--splits``, ``BASE``, ``OTHER``), compared by resolved path,
+  ``--velodrome``, ``--power``, ``--splits``, ``BASE``, ``OTHER``), compared by resolved path
+  (a built-in name by the file it names; without ``--problem``, the default problem's file),
   nor another output of the same command;
 - its directory must exist and it must not be a directory itself;
 - ``--plot OUT`` needs an image suffix matplotlib can write (``.png``, ``.pdf``, ``.svg``, ...),
@@ -16,6 +19,7 @@ A broken rule is a ValueError (exit status 2) naming the options and the path.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 from pathlib import Path
 
@@ -34,6 +38,9 @@ INPUT_OPTIONS = {
 OUTPUT_OPTIONS = {"json": "--json", "csv": "--csv", "plot": "--plot"}
 """Argument destinations that name files written."""
 
+RESOLVED_KINDS = {"problem": "", "base": "", "other": "", "velodrome": "velodromes"}
+"""Inputs that may be a built-in name, with the kind :func:`pacing.io.problems.resolve` takes."""
+
 
 def image_suffixes() -> tuple[str, ...]:
     """File suffixes matplotlib writes figures to (``.png``, ``.pdf``, ``.svg``, ...)."""
@@ -51,12 +58,45 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
-def _given(args, options: dict[str, str]) -> list[tuple[str, Path]]:
+def _refuse_empty(args: argparse.Namespace) -> None:
+    """Raise ValueError for a path option given as an empty string (it names no file)."""
+    for dest, flag in {**INPUT_OPTIONS, **OUTPUT_OPTIONS, "out": "--out"}.items():
+        if getattr(args, dest, None) == "":
+            raise ValueError(f"{flag} '': an empty string names no file; give a path")
+
+
+def _outputs(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """The output options given, with their paths."""
     return [
         (flag, Path(value))
-        for dest, flag in options.items()
-        if isinstance(value := getattr(args, dest, None), str | os.PathLike) and str(value)
+        for dest, flag in OUTPUT_OPTIONS.items()
+        if isinstance(value := getattr(args, dest, None), str | os.PathLike)
     ]
+
+
+def _inputs(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """The files the command reads, each with how to name it in a message.
+
+    A built-in name (``--problem altitude``, ``--velodrome milton``) is the file it resolves
+    to (:func:`pacing.io.problems.resolve`), and a command taking ``--problem`` without it
+    reads the built-in default problem's file.
+    """
+    from pacing.io.problems import DEFAULT_PROBLEM, resolve
+
+    found = []
+    for dest, flag in INPUT_OPTIONS.items():
+        value = getattr(args, dest, None)
+        label = f"{flag} {value}"
+        if dest == "problem" and value is None and hasattr(args, dest):
+            value, label = DEFAULT_PROBLEM, "the default problem"
+        if not isinstance(value, str | os.PathLike):
+            continue
+        path = Path(value)
+        if dest in RESOLVED_KINDS:
+            with contextlib.suppress(ValueError):  # no such built-in: the reader says so
+                path = resolve(value, RESOLVED_KINDS[dest])
+        found.append((label + (f" ({path})" if str(path) != str(value) else ""), path))
+    return found
 
 
 def _check_output(flag: str, path: Path) -> None:
@@ -76,10 +116,10 @@ def _check_report_dir(out: Path, inputs: list[tuple[str, Path]]) -> None:
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: exists and is not a directory")
     written = {*REPORT_FILES.values(), *(f"{name}.png" for name in FIGURE_CAPTIONS)}
-    for flag, path in inputs:
+    for label, path in inputs:
         if path.name in written and _same_file(path.parent, out):
             raise ValueError(
-                f"--out {out} would overwrite the input {flag} {path}: choose another directory"
+                f"--out {out} would overwrite the input {label}: choose another directory"
             )
 
 
@@ -91,18 +131,19 @@ def check_paths(args: argparse.Namespace) -> None:
     ValueError
         Naming the option, the path and the rule it breaks.
     """
-    inputs, outputs = _given(args, INPUT_OPTIONS), _given(args, OUTPUT_OPTIONS)
+    _refuse_empty(args)
+    inputs, outputs = _inputs(args), _outputs(args)
     for number, (flag, path) in enumerate(outputs):
-        for in_flag, in_path in inputs:
+        for label, in_path in inputs:
             if _same_file(path, in_path):
                 raise ValueError(
-                    f"{flag} {path} is the input {in_flag} {in_path}: refusing to overwrite "
-                    "an input; choose another path"
+                    f"{flag} {path} is the input {label}: refusing to overwrite an input; "
+                    "choose another path"
                 )
         for other_flag, other_path in outputs[:number]:
             if _same_file(path, other_path):
                 raise ValueError(f"{other_flag} and {flag} both write {path}: give two paths")
         _check_output(flag, path)
     out = getattr(args, "out", None)
-    if isinstance(out, str) and out:
+    if isinstance(out, str):
         _check_report_dir(Path(out), inputs)

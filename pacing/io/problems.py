@@ -402,4 +402,5 @@ __all__ = [
     "load_problem",
     "load_velodrome",
     "problem_from_dict",
+    "resolve",
 ]
