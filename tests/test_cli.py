@@ -70,7 +70,7 @@ def test_optimize_what_if(capsys, tmp_path):
     [
         (["optimize", "--set", "rider.cda=0.2"], "unknown key 'rider.cda'"),
         (["optimize", "--problem", "nowhere.toml"], "nowhere.toml: no such file"),
-        (["optimize", "--intervals", "3"], "collocation.intervals must be in"),
+        (["optimize", "--intervals", "3"], "argument --intervals: 3 is outside [16, 20000]"),
         (["track", "--velodrome", "atlantis"], "no built-in velodrome named 'atlantis'"),
     ],
 )
@@ -564,6 +564,56 @@ def test_a_path_given_as_an_empty_string_is_bad_input(capsys, monkeypatch, argv,
     status, out, err = run(capsys, *argv)
     assert status == 2 and one_error_line(err) and out == "", err
     assert f"{flag} '': an empty string names no file" in err
+
+
+# --------------------------------------------------------------------------------------------
+# Numeric options: the message names the option the user typed, its value and the range
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["simulate", "--tau-s", "-5"], "argument --tau-s: -5 s: must be finite and > 0 s"),
+        (["simulate", "--tau-s", "nan"], "argument --tau-s: nan s: must be finite and > 0 s"),
+        (["simulate", "--tau-s", "inf"], "argument --tau-s: inf s: must be finite and > 0 s"),
+        (["simulate", "--max-power", "nan"], "argument --max-power: nan W: must be > 0 W"),
+        (["report", "--out", "r", "--max-power", "0"], "argument --max-power: 0 W: must be > 0"),
+        (["sensitivity", "--max-sustained-power", "-1"], "--max-sustained-power: -1 W: must be"),
+        (["optimize", "--intervals", "8"], "argument --intervals: 8 is outside [16, 20000]"),
+        (["optimize", "--intervals", "1e3"], "argument --intervals: '1e3' is not a whole number"),
+        (["optimize", "--degree", "10"], "argument --degree: 10 is outside [1, 9]"),
+        (["optimize", "--max-iterations", "-1"], "argument --max-iterations: -1 is outside [1, "),
+    ],
+)
+def test_numeric_options_are_checked_by_the_command(capsys, argv, message):
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and one_error_line(err) and out == "", err
+    assert message in err
+    for core_name in ("tau_s", "max_power_w", "collocation.", "ipopt."):
+        assert core_name not in err
+
+
+def test_numeric_option_ranges_are_the_cores():
+    from pacing.cli import optimize
+    from pacing.collocation import Collocation
+    from pacing.optimization import IpoptSettings
+
+    for name, (low, high), make in (
+        ("intervals", optimize.INTERVALS, lambda n: Collocation(intervals=n)),
+        ("degree", optimize.DEGREES, lambda n: Collocation(degree=n)),
+        ("max_iterations", optimize.ITERATIONS, lambda n: IpoptSettings(max_iterations=n)),
+    ):
+        make(low), make(high)
+        for outside in (low - 1, high + 1):
+            with pytest.raises(ValueError, match=name):
+                make(outside)
+
+
+def test_infinite_power_bound_turns_it_off(capsys, tmp_path):
+    path = tmp_path / "sprint.csv"
+    path.write_text("secs,watts\n" + "".join(f"{t},{5000 if t == 3 else 400}\n" for t in range(9)))
+    status, _, err = run(capsys, "simulate", "--power", str(path), "--max-power", "inf")
+    assert status == 1 and "the ride ends after" in err  # read, not refused; then too short
 
 
 # --------------------------------------------------------------------------------------------

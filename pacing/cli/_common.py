@@ -8,6 +8,7 @@ stay light so that a Ctrl-C while the heavy libraries load falls inside
 from __future__ import annotations
 
 import argparse
+import math
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -31,7 +32,9 @@ __all__ = [
     "add_problem_options",
     "clock",
     "figure_writer",
+    "integer_in",
     "one_line",
+    "positive_number",
     "print_finish",
     "print_problem_header",
     "unfinished_ride",
@@ -101,6 +104,45 @@ def unfinished_ride(result: Ride | UnfinishedRide, hint: str) -> UnfinishedRide:
     return UnfinishedRide(result.distance_reached_m, result.distance_m, hint)
 
 
+def integer_in(low: int, high: int, what: str) -> Callable[[str], int]:
+    """An argparse ``type=``: an integer in ``[low, high]``; ``what`` says what it counts.
+
+    The error (``argument --intervals: 8 is outside [16, 20000] (collocation intervals)``)
+    names the option, the value and the range, not the library's name for it.
+    """
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{text} is outside [{low}, {high}] ({what})")
+        return value
+
+    return parse
+
+
+def positive_number(unit: str, *, infinite: str = "") -> Callable[[str], float]:
+    """An argparse ``type=``: a number > 0 in ``unit``, finite unless ``infinite`` says why.
+
+    ``infinite`` is what ``inf`` means for the option (e.g. ``"turns the bound off"``);
+    empty: ``inf`` is refused, as ``nan`` always is.
+    """
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number of {unit}") from None
+        if not (value > 0 and (infinite or math.isfinite(value))):
+            allowed = f"> 0 {unit} (inf {infinite})" if infinite else f"finite and > 0 {unit}"
+            raise argparse.ArgumentTypeError(f"{text} {unit}: must be {allowed}")
+        return value
+
+    return parse
+
+
 def add_problem_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--problem FILE`` and the repeatable ``--set KEY=VALUE``."""
     parser.add_argument(
@@ -131,16 +173,17 @@ def add_power_options(parser: argparse.ArgumentParser, power_help: str) -> None:
         action="store_true",
         help="with --power: if the file ends early, ride on with the generic profile",
     )
+    bound = positive_number("W", infinite="turns the bound off")
     parser.add_argument(
         "--max-power",
         metavar="W",
-        type=float,
+        type=bound,
         help="with --power: refuse a file with any sample above W watts (default 4000)",
     )
     parser.add_argument(
         "--max-sustained-power",
         metavar="W",
-        type=float,
+        type=bound,
         help="with --power: refuse a file whose mean over any 10 s is above W watts (default 3000)",
     )
 

@@ -11,9 +11,17 @@ from pacing.cli._common import (
     add_problem_options,
     clock,
     figure_writer,
+    integer_in,
     print_problem_header,
     write_outputs,
 )
+
+INTERVALS = (16, 20000)
+"""Range of ``--intervals``: :class:`pacing.collocation.Collocation`'s ``intervals``."""
+DEGREES = (1, 9)
+"""Range of ``--degree``: :class:`pacing.collocation.Collocation`'s ``degree``."""
+ITERATIONS = (1, 100000)
+"""Range of ``--max-iterations``: :class:`pacing.optimization.IpoptSettings`'s limit."""
 
 
 def run(args) -> int:
@@ -109,10 +117,25 @@ def register(sub) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser("optimize", help="find the fastest pacing and print the lap schedule")
     add_problem_options(p)
-    p.add_argument("--intervals", type=int, metavar="N", help="collocation intervals (160)")
-    p.add_argument("--degree", type=int, metavar="D", help="collocation points per interval (3)")
+    p.add_argument(
+        "--intervals",
+        type=integer_in(*INTERVALS, "collocation intervals"),
+        metavar="N",
+        help=f"collocation intervals, {INTERVALS[0]} to {INTERVALS[1]} (160)",
+    )
+    p.add_argument(
+        "--degree",
+        type=integer_in(*DEGREES, "collocation points per interval"),
+        metavar="D",
+        help=f"collocation points per interval, {DEGREES[0]} to {DEGREES[1]} (3)",
+    )
     p.add_argument("--scheme", choices=("radau", "legendre"), help="collocation points (radau)")
-    p.add_argument("--max-iterations", type=int, metavar="N", help="IPOPT iteration limit (1000)")
+    p.add_argument(
+        "--max-iterations",
+        type=integer_in(*ITERATIONS, "IPOPT iterations"),
+        metavar="N",
+        help=f"IPOPT iteration limit, {ITERATIONS[0]} to {ITERATIONS[1]} (1000)",
+    )
     add_output_options(
         p,
         json="write the result as JSON",

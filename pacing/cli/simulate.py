@@ -10,6 +10,7 @@ from pacing.cli._common import (
     add_power_options,
     add_problem_options,
     figure_writer,
+    positive_number,
     print_finish,
     read_power,
     unfinished_ride,
@@ -166,7 +167,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="recovery time constant of the integral W' model (default: skiba2012)",
     )
     p.add_argument(
-        "--tau-s", type=float, metavar="S", help="a fitted recovery time constant [s] instead"
+        "--tau-s",
+        type=positive_number("s"),
+        metavar="S",
+        help="a fitted recovery time constant [s] instead",
     )
     p.add_argument(
         "--dt",
