@@ -332,6 +332,40 @@ def test_broken_pipe_in_process_is_quiet(capsys, monkeypatch):
     assert status == 141 and capsys.readouterr().err == ""
 
 
+def test_a_full_disk_on_stdout_is_no_bad_input(capsys, monkeypatch):
+    import errno
+
+    class FullDisk:
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def flush(self):
+            pass
+
+    monkeypatch.setattr(sys, "stdout", FullDisk())
+    status = main(["track"])
+    err = capsys.readouterr().err
+    assert (
+        status == 1 and err == "pacing: error: cannot write the output: No space left on device\n"
+    )
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
+def test_stdout_onto_dev_full_says_so():
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(
+            [sys.executable, "-m", "pacing", "track"],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=_env(),
+            timeout=60,
+        )
+    # track's output fits in the buffer: the failure comes with the flush, still inside main
+    assert done.returncode == 1, done.stderr
+    assert done.stderr == "pacing: error: cannot write the output: No space left on device\n"
+
+
 def test_a_bug_is_one_internal_error_line(capsys, monkeypatch):
     from pacing.cli import track
 

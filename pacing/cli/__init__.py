@@ -21,7 +21,7 @@ import warnings
 
 from pacing import __version__
 from pacing.cli import compare, optimize, report, sensitivity, simulate, track
-from pacing.cli._boundary import INTERRUPTED, outcome, record_interrupts, say
+from pacing.cli._boundary import INTERRUPTED, checked_stdout, outcome, record_interrupts, say
 from pacing.cli._common import (
     EXIT_BAD_INPUT,
     EXIT_INTERRUPTED,
@@ -78,7 +78,8 @@ def _attempt(argv: list[str] | None) -> tuple[int, list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            status = _run(argv)
+            with checked_stdout():
+                status = _run(argv)
         except (KeyboardInterrupt, Exception) as exc:
             status, message = outcome(exc)
     lines = []

@@ -9,6 +9,7 @@ exception                   status  on stderr
 ==========================  ======  ==========================================================
 BrokenPipeError             141     nothing (the reader of stdout went away, as in ``| head``)
 KeyboardInterrupt           130     ``pacing: interrupted``
+OutputError                 1       ``pacing: error: cannot write the output: <reason>``
 CommandError                its own ``pacing: error: <message>``
 pacing.ride.UnfinishedRide  1       ``pacing: error: the ride ends after ... (<consequence>)``
 MemoryError                 1       ``pacing: error: out of memory ...``
@@ -119,6 +120,58 @@ def record_interrupts() -> Iterator[list[int]]:
         signal.signal(signal.SIGINT, previous)
 
 
+class OutputError(Exception):
+    """Standard output could not be written (a full disk, say): no fault of the input."""
+
+
+class _CheckedStdout:
+    """A stream that turns an OSError of writing it (other than a broken pipe) into OutputError."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def _checked(self, method: str, *args):
+        try:
+            return getattr(self._stream, method)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise OutputError(exc.strerror or _message(exc)) from exc
+
+    def write(self, text: str) -> int:
+        return self._checked("write", text)
+
+    def flush(self) -> None:
+        self._checked("flush")
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def checked_stdout() -> Iterator[None]:
+    """While the block runs, a failure to write stdout raises :class:`OutputError`.
+
+    stdout is flushed at the end of the block, so that a failure comes inside it and not at
+    the interpreter's exit. If the block raised, a failure of that flush only silences
+    stdout (:func:`silence_stdout`) and the block's error stands.
+    """
+    stream = sys.stdout
+    if stream is None:  # started with stdout closed: print() writes nothing
+        yield
+        return
+    with contextlib.redirect_stdout(_CheckedStdout(stream)):
+        try:
+            yield
+        except BaseException:
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                silence_stdout()
+            raise
+        sys.stdout.flush()
+
+
 def _message(exc: BaseException) -> str:
     text = one_line(exc)
     return text or type(exc).__name__
@@ -137,6 +190,11 @@ def _broken_pipe(exc: BaseException) -> tuple[int, str | None]:
 
 def _interrupted(exc: BaseException) -> tuple[int, str | None]:
     return EXIT_INTERRUPTED, INTERRUPTED
+
+
+def _output_error(exc: BaseException) -> tuple[int, str | None]:
+    silence_stdout()  # what is still buffered must not fail again at exit
+    return EXIT_FAILED, f"pacing: error: cannot write the output: {_message(exc)}"
 
 
 def _command_error(exc: BaseException) -> tuple[int, str | None]:
@@ -177,6 +235,7 @@ Classes = type[BaseException] | tuple[type[BaseException], ...] | str
 HANDLERS: tuple[tuple[Classes, Callable], ...] = (
     (BrokenPipeError, _broken_pipe),
     (KeyboardInterrupt, _interrupted),
+    (OutputError, _output_error),
     (CommandError, _command_error),
     ("pacing.ride.UnfinishedRide", _unfinished_ride),
     (MemoryError, _out_of_memory),
