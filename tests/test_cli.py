@@ -735,6 +735,25 @@ def test_compare_prints_problem_file_keys_and_plain_numbers(capsys):
     assert not any("np." in line or "air_pressure_pa" in line for line in lines)
 
 
+@pytest.mark.parametrize(
+    ("diff_s", "shown"),
+    [
+        (-0.0000004, "0.000 s (the same to the millisecond)"),  # was "-0.000 s (faster, -0.00 %)"
+        (0.0004, "0.000 s (the same to the millisecond)"),
+        (-2.5, "-2.500 s (faster, -1.00 %)"),  # 2.5 s of 250 s
+        (0.0006, "+0.001 s (slower, +0.00 %)"),
+    ],
+)
+def test_compare_finish_difference_that_rounds_to_zero_has_no_direction(capsys, diff_s, shown):
+    from types import SimpleNamespace
+
+    from pacing.cli.compare import _print_finish
+
+    side = SimpleNamespace(finish_time_s=250.0)
+    _print_finish(SimpleNamespace(finish_difference_s=diff_s, base=side, other=side))
+    assert capsys.readouterr().out.rstrip("\n").endswith(f": {shown}")
+
+
 def test_project_files():
     assert "MIT License" in (REPO / "LICENSE").read_text()
     citation = (REPO / "CITATION.cff").read_text()

@@ -15,6 +15,12 @@ from pacing.cli._common import (
 )
 
 
+def signed(value: float, decimals: int) -> str:
+    """``value`` with its sign, unless it rounds to zero: ``+1.250``, ``-0.004``, ``0.000``."""
+    text = f"{value:+.{decimals}f}"
+    return text[1:] if float(text) == 0 else text
+
+
 def _row(cells, widths) -> str:
     return "  " + "".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True))
 
@@ -105,10 +111,10 @@ def _print_laps(result) -> None:
             f"{row['distance_m']:.0f}",
             f"{row['base_lap_s']:.3f}",
             f"{row['other_lap_s']:.3f}",
-            f"{row['difference_s']:+.3f}",
+            signed(row["difference_s"], 3),
             clock(row["base_cumulative_s"], 2),
             clock(row["other_cumulative_s"], 2),
-            f"{row['cumulative_difference_s']:+.3f}",
+            signed(row["cumulative_difference_s"], 3),
         )
         print(_row(cells, widths))
 
@@ -118,11 +124,14 @@ def _print_finish(result) -> None:
     from pacing.ride import clock
 
     diff = result.finish_difference_s
+    shown, per_cent = signed(diff, 3), signed(100 * diff / result.base.finish_time_s, 2)
+    if float(shown) == 0:  # the same to the millisecond: neither faster nor slower
+        how = "the same to the millisecond"
+    else:
+        how = f"{'faster' if diff < 0 else 'slower'}, {per_cent} %"
     print(
         f"  finish: base {clock(result.base.finish_time_s)}, other "
-        f"{clock(result.other.finish_time_s)}: {diff:+.3f} s "
-        f"({'faster' if diff < 0 else 'slower' if diff > 0 else 'the same'}, "
-        f"{100 * diff / result.base.finish_time_s:+.2f} %)"
+        f"{clock(result.other.finish_time_s)}: {shown} s ({how})"
     )
 
 
@@ -140,7 +149,7 @@ def _first_order(result) -> dict | None:
     )
     print(
         f"  first-order estimate from the base's gradient: "
-        f"{estimate['estimate_s']:+.3f} s ({terms})"
+        f"{signed(estimate['estimate_s'], 3)} s ({terms})"
     )
     return estimate
 
