@@ -741,7 +741,7 @@ def test_compare_prints_problem_file_keys_and_plain_numbers(capsys):
         (-0.0000004, "0.000 s (the same to the millisecond)"),  # was "-0.000 s (faster, -0.00 %)"
         (0.0004, "0.000 s (the same to the millisecond)"),
         (-2.5, "-2.500 s (faster, -1.00 %)"),  # 2.5 s of 250 s
-        (0.0006, "+0.001 s (slower, +0.00 %)"),
+        (0.0006, "+0.001 s (slower, 0.00 %)"),  # 0.00024 %
     ],
 )
 def test_compare_finish_difference_that_rounds_to_zero_has_no_direction(capsys, diff_s, shown):
