@@ -754,6 +754,18 @@ def test_compare_finish_difference_that_rounds_to_zero_has_no_direction(capsys, 
     assert capsys.readouterr().out.rstrip("\n").endswith(f": {shown}")
 
 
+def test_a_fit_file_named_csv_says_to_rename_it(capsys, tmp_path):
+    import shutil
+
+    fitas = tmp_path / "fitas.csv"
+    shutil.copy(REPO / "tests" / "data" / "fit" / "indoor-trainer-power.fit", fitas)
+    status, out, err = run(capsys, "simulate", "--power", str(fitas))
+    assert status == 2 and one_error_line(err) and out == "", err
+    assert err.rstrip().endswith(
+        "it looks like a FIT file: give it a .fit suffix (or call read_fit)"
+    )
+
+
 def test_project_files():
     assert "MIT License" in (REPO / "LICENSE").read_text()
     citation = (REPO / "CITATION.cff").read_text()

@@ -508,7 +508,7 @@ def test_fit_with_other_extension_is_sniffed(tmp_path, indoor):
     np.testing.assert_array_equal(profile.power_w, indoor.power_w)
     renamed = tmp_path / "ride.csv"
     shutil.copy(FIT_DIR / "indoor-trainer-power.fit", renamed)
-    with pytest.raises(ValueError, match="it looks like a FIT file, read it with read_fit"):
+    with pytest.raises(ValueError, match=r"it looks like a FIT file: give it a \.fit suffix"):
         read_power_file(renamed)
 
 

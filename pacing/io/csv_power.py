@@ -56,9 +56,8 @@ def _decode_text(path: Path, data: bytes) -> str:
         except UnicodeDecodeError as exc:
             raise ValueError(f"{path} is not readable UTF-16 text ({exc.reason})") from None
     if b"\x00" in data[:65536]:
-        hint = (
-            "; it looks like a FIT file, read it with read_fit" if data[8:12] == FIT_MAGIC else ""
-        )
+        fit = data[8:12] == FIT_MAGIC
+        hint = "; it looks like a FIT file: give it a .fit suffix (or call read_fit)" if fit else ""
         raise ValueError(f"{path} is not a text CSV file: it holds binary data{hint}")
     try:
         return data.decode("utf-8-sig")
