@@ -1,9 +1,12 @@
 """The ``pacing`` command, run in-process: output, files written, and one-line errors."""
 
+import contextlib
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -67,7 +70,7 @@ def test_optimize_what_if(capsys, tmp_path):
     [
         (["optimize", "--set", "rider.cda=0.2"], "unknown key 'rider.cda'"),
         (["optimize", "--problem", "nowhere.toml"], "nowhere.toml: no such file"),
-        (["optimize", "--intervals", "3"], "collocation.intervals must be in"),
+        (["optimize", "--intervals", "3"], "argument --intervals: 3 is outside [16, 20000]"),
         (["track", "--velodrome", "atlantis"], "no built-in velodrome named 'atlantis'"),
     ],
 )
@@ -178,6 +181,109 @@ def test_ctrl_c_while_the_parser_is_built_is_interrupted_130(capsys, monkeypatch
     assert status == 130 and err == "pacing: interrupted\n"
 
 
+def _interrupted_after(delay_s, *argv):
+    """Run ``python -m pacing argv``, send it SIGINT after ``delay_s``; (status, stderr)."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pacing", *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+        # A background job of a non-interactive shell starts with SIGINT ignored.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    time.sleep(delay_s)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    return process.returncode, err
+
+
+def assert_interrupted(status, err, where):
+    assert status == 130, (where, status, err)
+    assert err.endswith("\npacing: interrupted\n") or err == "pacing: interrupted\n", (where, err)
+    assert err.count("pacing:") == 1, (where, err)  # not a warning nor a result line
+    assert "Traceback" not in err and "internal error" not in err, (where, err)
+
+
+# Measured on a 2-core machine, from the start of `optimize --intervals 1200` (6.4 s in all):
+# our code runs from ~0.05 s, numpy and CasADi load until ~0.17 s, the mesh (knot_positions,
+# where CasADi's bindings swallowed the KeyboardInterrupt: exit 0) is built from 0.21 to
+# 0.45 s, the NLP until ~1.35 s, then IPOPT iterates until the end.
+@pytest.mark.parametrize(
+    ("delay_s", "where"), [(0.12, "imports"), (0.3, "mesh build"), (1.8, "IPOPT iterations")]
+)
+def test_a_real_ctrl_c_during_optimize_exits_130(delay_s, where):
+    status, err = _interrupted_after(delay_s, "optimize", "--intervals", "1200")
+    assert_interrupted(status, err, where)
+
+
+def test_a_real_ctrl_c_during_the_second_solve_of_compare_exits_130():
+    # compare default altitude: the second (warm) solve runs from ~1.1 s to ~1.6 s.
+    status, err = _interrupted_after(1.3, "compare", "default", "altitude")
+    assert_interrupted(status, err, "second solve")
+
+
+def test_an_interrupt_a_library_swallowed_still_exits_130(capsys, monkeypatch):
+    import warnings
+
+    from pacing.cli import track
+
+    def swallowed(args):
+        warnings.warn("a warning of the run", RuntimeWarning, stacklevel=1)
+        with contextlib.suppress(KeyboardInterrupt):  # as CasADi's bindings do
+            signal.raise_signal(signal.SIGINT)
+        print("carried on")
+        return 0
+
+    monkeypatch.setattr(track, "run", swallowed)
+    before = signal.getsignal(signal.SIGINT)
+    status, _, err = run(capsys, "track")
+    assert status == 130 and err == "pacing: interrupted\n"  # and no warning line
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_solve_error_after_an_interrupt_is_interrupted(capsys, monkeypatch):
+    # CasADi turns a KeyboardInterrupt in a Function call into a RuntimeError.
+    from pacing.cli import track
+
+    def wrapped(args):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            raise RuntimeError("Error in Function::call for 'pacing_warm'") from None
+        return 0
+
+    monkeypatch.setattr(track, "run", wrapped)
+    status, _, err = run(capsys, "track")
+    assert status == 130 and err == "pacing: interrupted\n"
+
+
+def test_the_optimisers_interrupt_handler_chains_to_the_commands():
+    # pacing.optimization installs its own SIGINT handler around IPOPT: a Ctrl-C there is
+    # recorded by the command too, and a RuntimeError CasADi made of it is an interrupt.
+    from pacing.cli._boundary import record_interrupts
+    from pacing.optimization import _run
+
+    class Solver:
+        def __call__(self, **args):
+            try:
+                signal.raise_signal(signal.SIGINT)
+            except KeyboardInterrupt:
+                raise RuntimeError("Error in Function::call for 'pacing_warm'") from None
+
+        def stats(self):
+            return {"return_status": "NonIpopt_Exception_Thrown"}
+
+    before = signal.getsignal(signal.SIGINT)
+    with (
+        record_interrupts() as received,
+        pytest.raises(KeyboardInterrupt, match="optimisation interrupted"),
+    ):
+        _run(Solver(), {})
+    assert received == [signal.SIGINT]
+    assert signal.getsignal(signal.SIGINT) is before
+
+
 def test_importing_the_command_loads_no_heavy_library():
     # Ctrl-C during `import pacing.cli` would fall outside main's boundary: keep it light.
     code = (
@@ -224,6 +330,40 @@ def test_broken_pipe_in_process_is_quiet(capsys, monkeypatch):
     monkeypatch.setattr(sys, "stdout", ClosedPipe())
     status = main(["track"])
     assert status == 141 and capsys.readouterr().err == ""
+
+
+def test_a_full_disk_on_stdout_is_no_bad_input(capsys, monkeypatch):
+    import errno
+
+    class FullDisk:
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def flush(self):
+            pass
+
+    monkeypatch.setattr(sys, "stdout", FullDisk())
+    status = main(["track"])
+    err = capsys.readouterr().err
+    assert (
+        status == 1 and err == "pacing: error: cannot write the output: No space left on device\n"
+    )
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
+def test_stdout_onto_dev_full_says_so():
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(
+            [sys.executable, "-m", "pacing", "track"],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=_env(),
+            timeout=60,
+        )
+    # track's output fits in the buffer: the failure comes with the flush, still inside main
+    assert done.returncode == 1, done.stderr
+    assert done.stderr == "pacing: error: cannot write the output: No space left on device\n"
 
 
 def test_a_bug_is_one_internal_error_line(capsys, monkeypatch):
@@ -384,6 +524,132 @@ def test_report_directory_holding_an_input_is_refused(capsys, tmp_path):
     assert splits.read_text().startswith("distance_m,time_s\n250,21.9")
 
 
+def _no_work(*args, **kwargs):
+    raise AssertionError("did the work before checking the paths")
+
+
+def test_output_onto_a_built_in_problem_is_refused(capsys, tmp_path, monkeypatch):
+    # `--problem altitude --json <package>/problems/altitude.toml` overwrote the built-in file.
+    import shutil
+
+    import pacing.io.problems
+    import pacing.optimization
+
+    builtin = tmp_path / "problems"  # a copy, so the package's own files are never at risk
+    shutil.copytree(REPO / "pacing" / "problems", builtin)
+    monkeypatch.setattr(
+        pacing.io.problems, "_builtin_dir", lambda kind="": builtin / kind if kind else builtin
+    )
+    monkeypatch.setattr(pacing.optimization.PacingOptimizer, "solve", _no_work)
+    altitude, default = (builtin / "altitude.toml").read_text(), (builtin / "default.toml")
+    cases = [
+        (
+            ["optimize", "--problem", "altitude", "--json", str(builtin / "altitude.toml")],
+            "altitude",
+        ),
+        (["optimize", "--csv", str(default)], "the default problem"),
+        (
+            [
+                "track",
+                "--velodrome",
+                "milton",
+                "--plot",
+                str(builtin / "velodromes" / "milton.toml"),
+            ],
+            "milton",
+        ),
+    ]
+    for argv, named in cases:
+        status, _, err = run(capsys, *argv)
+        assert status == 2 and one_error_line(err) and "refusing to overwrite" in err, err
+        assert named in err
+    assert (builtin / "altitude.toml").read_text() == altitude
+    assert default.read_text() == (REPO / "pacing" / "problems" / "default.toml").read_text()
+
+
+def test_report_out_empty_is_refused_not_the_current_directory(capsys, tmp_path, monkeypatch):
+    import pacing.analysis
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(pacing.analysis, "analyse", _no_work)
+    Path("lap_schedule.csv").write_text("distance_m,time_s\n250,21.9\n4000,253.1\n")
+    status, _, err = run(capsys, "report", "--splits", "lap_schedule.csv", "--out", "")
+    assert status == 2 and one_error_line(err) and "--out ''" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lap_schedule.csv"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["simulate", "--power", ""], "--power"),
+        (["simulate", "--problem", ""], "--problem"),
+        (["track", "--velodrome", ""], "--velodrome"),
+        (["simulate", "--json", ""], "--json"),
+        (["compare", ""], "BASE"),
+        (["compare", "default", ""], "OTHER"),
+    ],
+)
+def test_a_path_given_as_an_empty_string_is_bad_input(capsys, monkeypatch, argv, flag):
+    import pacing.comparison
+    import pacing.simulation
+
+    monkeypatch.setattr(pacing.simulation, "simulate", _no_work)
+    monkeypatch.setattr(pacing.comparison, "compare", _no_work)
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and one_error_line(err) and out == "", err
+    assert f"{flag} '': an empty string names no file" in err
+
+
+# --------------------------------------------------------------------------------------------
+# Numeric options: the message names the option the user typed, its value and the range
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["simulate", "--tau-s", "-5"], "argument --tau-s: -5 s: must be finite and > 0 s"),
+        (["simulate", "--tau-s", "nan"], "argument --tau-s: nan s: must be finite and > 0 s"),
+        (["simulate", "--tau-s", "inf"], "argument --tau-s: inf s: must be finite and > 0 s"),
+        (["simulate", "--max-power", "nan"], "argument --max-power: nan W: must be > 0 W"),
+        (["report", "--out", "r", "--max-power", "0"], "argument --max-power: 0 W: must be > 0"),
+        (["sensitivity", "--max-sustained-power", "-1"], "--max-sustained-power: -1 W: must be"),
+        (["optimize", "--intervals", "8"], "argument --intervals: 8 is outside [16, 20000]"),
+        (["optimize", "--intervals", "1e3"], "argument --intervals: '1e3' is not a whole number"),
+        (["optimize", "--degree", "10"], "argument --degree: 10 is outside [1, 9]"),
+        (["optimize", "--max-iterations", "-1"], "argument --max-iterations: -1 is outside [1, "),
+    ],
+)
+def test_numeric_options_are_checked_by_the_command(capsys, argv, message):
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and one_error_line(err) and out == "", err
+    assert message in err
+    for core_name in ("tau_s", "max_power_w", "collocation.", "ipopt."):
+        assert core_name not in err
+
+
+def test_numeric_option_ranges_are_the_cores():
+    from pacing.cli import optimize
+    from pacing.collocation import Collocation
+    from pacing.optimization import IpoptSettings
+
+    for name, (low, high), make in (
+        ("intervals", optimize.INTERVALS, lambda n: Collocation(intervals=n)),
+        ("degree", optimize.DEGREES, lambda n: Collocation(degree=n)),
+        ("max_iterations", optimize.ITERATIONS, lambda n: IpoptSettings(max_iterations=n)),
+    ):
+        make(low), make(high)
+        for outside in (low - 1, high + 1):
+            with pytest.raises(ValueError, match=name):
+                make(outside)
+
+
+def test_infinite_power_bound_turns_it_off(capsys, tmp_path):
+    path = tmp_path / "sprint.csv"
+    path.write_text("secs,watts\n" + "".join(f"{t},{5000 if t == 3 else 400}\n" for t in range(9)))
+    status, _, err = run(capsys, "simulate", "--power", str(path), "--max-power", "inf")
+    assert status == 1 and "the ride ends after" in err  # read, not refused; then too short
+
+
 # --------------------------------------------------------------------------------------------
 # track applies --problem and --set; simulate's --dt has a floor
 
@@ -467,6 +733,37 @@ def test_compare_prints_problem_file_keys_and_plain_numbers(capsys):
     assert lines[0] == "  environment.altitude_m: 35.0 -> 1887.0"
     assert lines[1].startswith("  so the air pressure used: ") and lines[1].endswith(" Pa (eq. 14)")
     assert not any("np." in line or "air_pressure_pa" in line for line in lines)
+
+
+@pytest.mark.parametrize(
+    ("diff_s", "shown"),
+    [
+        (-0.0000004, "0.000 s (the same to the millisecond)"),  # was "-0.000 s (faster, -0.00 %)"
+        (0.0004, "0.000 s (the same to the millisecond)"),
+        (-2.5, "-2.500 s (faster, -1.00 %)"),  # 2.5 s of 250 s
+        (0.0006, "+0.001 s (slower, 0.00 %)"),  # 0.00024 %
+    ],
+)
+def test_compare_finish_difference_that_rounds_to_zero_has_no_direction(capsys, diff_s, shown):
+    from types import SimpleNamespace
+
+    from pacing.cli.compare import _print_finish
+
+    side = SimpleNamespace(finish_time_s=250.0)
+    _print_finish(SimpleNamespace(finish_difference_s=diff_s, base=side, other=side))
+    assert capsys.readouterr().out.rstrip("\n").endswith(f": {shown}")
+
+
+def test_a_fit_file_named_csv_says_to_rename_it(capsys, tmp_path):
+    import shutil
+
+    fitas = tmp_path / "fitas.csv"
+    shutil.copy(REPO / "tests" / "data" / "fit" / "indoor-trainer-power.fit", fitas)
+    status, out, err = run(capsys, "simulate", "--power", str(fitas))
+    assert status == 2 and one_error_line(err) and out == "", err
+    assert err.rstrip().endswith(
+        "it looks like a FIT file: give it a .fit suffix (or call read_fit)"
+    )
 
 
 def test_project_files():

@@ -9,6 +9,7 @@ exception                   status  on stderr
 ==========================  ======  ==========================================================
 BrokenPipeError             141     nothing (the reader of stdout went away, as in ``| head``)
 KeyboardInterrupt           130     ``pacing: interrupted``
+OutputError                 1       ``pacing: error: cannot write the output: <reason>``
 CommandError                its own ``pacing: error: <message>``
 pacing.ride.UnfinishedRide  1       ``pacing: error: the ride ends after ... (<consequence>)``
 MemoryError                 1       ``pacing: error: out of memory ...``
@@ -18,6 +19,11 @@ ValueError, TypeError,      2       ``pacing: error: <message>``
 OSError, OverflowError
 any other Exception (a bug) 1       ``pacing: internal error: <Class>: <message> (...)``
 ==========================  ======  ==========================================================
+
+A Ctrl-C is recorded by :func:`record_interrupts` for the whole run, because CasADi's
+bindings may swallow the KeyboardInterrupt it raises (in Python code CasADi calls, or in a
+Function call): whatever the command then did, an interrupted run ends with 130 and only
+``pacing: interrupted``.
 
 Messages are folded to one line. With ``PACING_TRACEBACK=1`` in the environment the traceback
 of a bad-input or internal error is printed first, for debugging.
@@ -32,9 +38,11 @@ from __future__ import annotations
 import contextlib
 import csv
 import os
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 from pacing.cli._common import (
     EXIT_BAD_INPUT,
@@ -45,10 +53,20 @@ from pacing.cli._common import (
     one_line,
 )
 
-__all__ = ["BAD_INPUT_ERRORS", "outcome", "say", "silence_stdout"]
+__all__ = [
+    "BAD_INPUT_ERRORS",
+    "INTERRUPTED",
+    "outcome",
+    "record_interrupts",
+    "say",
+    "silence_stdout",
+]
 
 BAD_INPUT_ERRORS = (ValueError, TypeError, OSError, OverflowError)
 """Exceptions that mean the input was refused (UnicodeError and TOML errors are ValueErrors)."""
+
+INTERRUPTED = "pacing: interrupted"
+"""The one line on stderr of an interrupted run (exit status 130)."""
 
 TRACEBACK_VARIABLE = "PACING_TRACEBACK"
 """Environment variable that, set to 1, prints the traceback of an error before its line."""
@@ -73,6 +91,87 @@ def silence_stdout() -> None:
         pass  # stdout is no file descriptor (captured in-process): nothing to flush at exit
 
 
+@contextlib.contextmanager
+def record_interrupts() -> Iterator[list[int]]:
+    """Record every Ctrl-C (SIGINT) while the block runs, and raise KeyboardInterrupt for it.
+
+    The yielded list gets one entry per SIGINT, so the caller knows of an interrupt even when
+    the KeyboardInterrupt was swallowed on its way out. The previous handler is restored at
+    the end. Outside the main thread (signals reach the main thread only), or when SIGINT is
+    ignored or handled outside Python, nothing is installed and the list stays empty.
+    """
+    received: list[int] = []
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or previous in (
+        signal.SIG_IGN,
+        None,
+    ):
+        yield received
+        return
+
+    def record(signum, frame):
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, record)
+    try:
+        yield received
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+class OutputError(Exception):
+    """Standard output could not be written (a full disk, say): no fault of the input."""
+
+
+class _CheckedStdout:
+    """A stream that turns an OSError of writing it (other than a broken pipe) into OutputError."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def _checked(self, method: str, *args):
+        try:
+            return getattr(self._stream, method)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise OutputError(exc.strerror or _message(exc)) from exc
+
+    def write(self, text: str) -> int:
+        return self._checked("write", text)
+
+    def flush(self) -> None:
+        self._checked("flush")
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def checked_stdout() -> Iterator[None]:
+    """While the block runs, a failure to write stdout raises :class:`OutputError`.
+
+    stdout is flushed at the end of the block, so that a failure comes inside it and not at
+    the interpreter's exit. If the block raised, a failure of that flush only silences
+    stdout (:func:`silence_stdout`) and the block's error stands.
+    """
+    stream = sys.stdout
+    if stream is None:  # started with stdout closed: print() writes nothing
+        yield
+        return
+    with contextlib.redirect_stdout(_CheckedStdout(stream)):
+        try:
+            yield
+        except BaseException:
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                silence_stdout()
+            raise
+        sys.stdout.flush()
+
+
 def _message(exc: BaseException) -> str:
     text = one_line(exc)
     return text or type(exc).__name__
@@ -90,7 +189,12 @@ def _broken_pipe(exc: BaseException) -> tuple[int, str | None]:
 
 
 def _interrupted(exc: BaseException) -> tuple[int, str | None]:
-    return EXIT_INTERRUPTED, "pacing: interrupted"
+    return EXIT_INTERRUPTED, INTERRUPTED
+
+
+def _output_error(exc: BaseException) -> tuple[int, str | None]:
+    silence_stdout()  # what is still buffered must not fail again at exit
+    return EXIT_FAILED, f"pacing: error: cannot write the output: {_message(exc)}"
 
 
 def _command_error(exc: BaseException) -> tuple[int, str | None]:
@@ -131,6 +235,7 @@ Classes = type[BaseException] | tuple[type[BaseException], ...] | str
 HANDLERS: tuple[tuple[Classes, Callable], ...] = (
     (BrokenPipeError, _broken_pipe),
     (KeyboardInterrupt, _interrupted),
+    (OutputError, _output_error),
     (CommandError, _command_error),
     ("pacing.ride.UnfinishedRide", _unfinished_ride),
     (MemoryError, _out_of_memory),

@@ -406,4 +406,5 @@ __all__ = [
     "load_problem",
     "load_velodrome",
     "problem_from_dict",
+    "resolve",
 ]
