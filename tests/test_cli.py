@@ -797,3 +797,26 @@ def test_power_bounds_are_options_of_the_command(capsys, tmp_path):
         "300",
     )
     assert status == 2 and "above the 300 W sustained bound" in err
+
+
+def test_a_swallowed_interrupt_writes_no_files(capsys, tmp_path, monkeypatch):
+    # CasADi's bindings can swallow the KeyboardInterrupt of a Ctrl-C (during the mesh build,
+    # say); the command then returns normally, but must neither write its files nor exit 0.
+    import contextlib
+    import os
+    import signal
+
+    import pacing.simulation
+
+    real = pacing.simulation.simulate
+
+    def swallowed(*args, **kwargs):
+        with contextlib.suppress(KeyboardInterrupt):  # what a swallowing library does
+            os.kill(os.getpid(), signal.SIGINT)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pacing.simulation, "simulate", swallowed)
+    out_json = tmp_path / "ride.json"
+    status, _, err = run(capsys, "simulate", "--json", str(out_json))
+    assert status == 130 and err == "pacing: interrupted\n"
+    assert not out_json.exists()

@@ -60,6 +60,7 @@ __all__ = [
     "record_interrupts",
     "say",
     "silence_stdout",
+    "stop_if_interrupted",
 ]
 
 BAD_INPUT_ERRORS = (ValueError, TypeError, OSError, OverflowError)
@@ -101,12 +102,37 @@ def record_interrupts() -> Iterator[list[int]]:
     ignored or handled outside Python, nothing is installed and the list stays empty.
     """
     received: list[int] = []
+    _ACTIVE.append(received)
+    try:
+        with _installed(received):
+            yield received
+    finally:
+        _ACTIVE.remove(received)
+
+
+_ACTIVE: list[list[int]] = []
+"""The interrupts recorded by the :func:`record_interrupts` blocks now running."""
+
+
+def stop_if_interrupted() -> None:
+    """Raise KeyboardInterrupt if a Ctrl-C was recorded, even one that CasADi swallowed.
+
+    Called before a command writes its files, so that an interrupted command never writes
+    them as if nothing had happened.
+    """
+    if any(_ACTIVE):
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _installed(received: list[int]) -> Iterator[None]:
+    """The SIGINT handler of :func:`record_interrupts`, installed while the block runs."""
     previous = signal.getsignal(signal.SIGINT)
     if threading.current_thread() is not threading.main_thread() or previous in (
         signal.SIG_IGN,
         None,
     ):
-        yield received
+        yield
         return
 
     def record(signum, frame):
@@ -115,7 +141,7 @@ def record_interrupts() -> Iterator[list[int]]:
 
     signal.signal(signal.SIGINT, record)
     try:
-        yield received
+        yield
     finally:
         signal.signal(signal.SIGINT, previous)
 

@@ -217,9 +217,12 @@ def write_outputs(args: argparse.Namespace, **writers: Callable[[str], Path] | N
         By destination (``json``, ``csv``, ``plot``): a function of the path that writes the
         file and returns the path written. None writes nothing.
     """
+    from pacing.cli._boundary import stop_if_interrupted
+
     for dest, write in writers.items():
         path = getattr(args, dest, None)
         if path and write is not None:
+            stop_if_interrupted()
             print(f"  wrote {write(path)}")
 
 

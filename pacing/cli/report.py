@@ -18,6 +18,7 @@ from pacing.cli._common import (
 def run(args: argparse.Namespace) -> int:
     """Write an HTML report, its figures and the lap schedule into a directory."""
     from pacing.analysis import analyse
+    from pacing.cli._boundary import stop_if_interrupted
     from pacing.io.problems import load_problem
     from pacing.io.splits import read_splits
     from pacing.report import render_analysis, write_report
@@ -37,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
             continue_with_generic=args.continue_generic,
         )
     )
+    stop_if_interrupted()
     written = write_report(report, args.out)
     result = report.summary["result"]
     print(f"{report.title}")
