@@ -820,3 +820,22 @@ def test_a_swallowed_interrupt_writes_no_files(capsys, tmp_path, monkeypatch):
     status, _, err = run(capsys, "simulate", "--json", str(out_json))
     assert status == 130 and err == "pacing: interrupted\n"
     assert not out_json.exists()
+
+
+def test_track_takes_source_notes_as_a_problem_file_does(capsys):
+    status, out, err = run(
+        capsys,
+        "track",
+        "--velodrome",
+        "milton",
+        "--set",
+        "velodrome.bend_radius_m=30",
+        "--set",
+        "velodrome.bend_radius_m_source=measured by us",
+    )
+    assert status == 0, err
+    assert "bend radius 30 m" in out
+    status, _, err = run(
+        capsys, "track", "--velodrome", "milton", "--set", "velodrome.foo_source=x"
+    )
+    assert status == 2 and "unknown key 'velodrome.foo_source'" in err and err.count("\n") == 1

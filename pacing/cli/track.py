@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 
 from pacing.cli._common import add_problem_options
 
@@ -17,7 +16,7 @@ def _velodrome(args):
         If both ``--velodrome`` and ``--problem`` are given, a ``--set`` key is not a
         ``velodrome.*`` key (nothing else changes a track), or a changed value is out of range.
     """
-    from pacing.io.problems import apply_overrides, load_problem, load_velodrome
+    from pacing.io.problems import load_problem, load_velodrome, override_velodrome
 
     for item in args.overrides:
         if not item.strip().startswith("velodrome."):
@@ -34,13 +33,7 @@ def _velodrome(args):
     track = load_velodrome(args.velodrome)
     if not args.overrides:
         return track
-    changes = apply_overrides({}, args.overrides, "--set")["velodrome"]
-    if "preset" in changes:
-        raise ValueError("--set velodrome.preset with --velodrome: give the velodrome once")
-    try:
-        return dataclasses.replace(track, **changes)
-    except (ValueError, TypeError) as exc:
-        raise ValueError(f"--set {' '.join(args.overrides)}: {exc}") from None
+    return override_velodrome(track, args.overrides)
 
 
 def run(args: argparse.Namespace) -> int:

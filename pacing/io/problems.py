@@ -152,6 +152,29 @@ def load_velodrome(name_or_path: str | os.PathLike) -> Velodrome:
     return _build(Velodrome, kwargs, "velodrome", str(path))
 
 
+def override_velodrome(track: Velodrome, overrides: list[str]) -> Velodrome:
+    """``track`` with ``velodrome.*`` overrides applied, as a problem file's table would be.
+
+    ``source`` and ``<key>_source`` notes are accepted (strings) and change nothing.
+
+    Parameters
+    ----------
+    track : Velodrome
+        The velodrome to change.
+    overrides : list of str
+        ``velodrome.KEY=VALUE`` items (``velodrome.preset`` is refused: the track is given).
+    """
+    overrides = _check_overrides("override_velodrome", overrides)
+    changes = apply_overrides({}, overrides, "override").get("velodrome", {})
+    if "preset" in changes:
+        raise ValueError("override velodrome.preset: the velodrome is given already; give it once")
+    kwargs = _section_kwargs(Velodrome, changes, "velodrome", "override")
+    try:
+        return dataclasses.replace(track, **kwargs)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"override {' '.join(overrides)}: {exc}") from None
+
+
 def _velodrome_from_table(table: dict[str, Any], base_dir: Path, where: str) -> Velodrome:
     if not isinstance(table, dict):
         raise ValueError(f"{where}: 'velodrome' must be a table, got {table!r}")
@@ -405,6 +428,7 @@ __all__ = [
     "builtin_velodromes",
     "load_problem",
     "load_velodrome",
+    "override_velodrome",
     "problem_from_dict",
     "resolve",
 ]
