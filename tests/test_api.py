@@ -25,9 +25,12 @@ def test_all_lists_every_export():
     assert set(pacing.__all__) == {"__version__", *pacing._EXPORTS}
 
 
-@pytest.mark.parametrize("name", pacing.__all__)
-def test_every_export_resolves(name):
-    assert getattr(pacing, name) is not None
+@pytest.mark.parametrize("name", sorted(pacing._EXPORTS))
+def test_every_export_is_the_object_of_its_module(name):
+    import importlib
+
+    home = importlib.import_module(pacing._EXPORTS[name])
+    assert getattr(pacing, name) is getattr(home, name)
     assert name in dir(pacing)
 
 

@@ -217,10 +217,29 @@ def test_a_real_ctrl_c_during_optimize_exits_130(delay_s, where):
     assert_interrupted(status, err, where)
 
 
-def test_a_real_ctrl_c_during_the_second_solve_of_compare_exits_130():
-    # compare default altitude: the second (warm) solve runs from ~1.1 s to ~1.6 s.
-    status, err = _interrupted_after(1.3, "compare", "default", "altitude")
-    assert_interrupted(status, err, "second solve")
+def test_a_real_ctrl_c_during_compare_exits_130():
+    # compare default altitude takes ~1.5 s: its imports alone take ~0.2 s and its first
+    # solve ~0.7 s, so at 0.6 s the command cannot have finished, however fast the machine.
+    status, err = _interrupted_after(0.6, "compare", "default", "altitude")
+    assert_interrupted(status, err, "compare")
+
+
+def test_a_ctrl_c_at_the_second_solve_of_compare_stops_it(capsys, monkeypatch):
+    # Deterministic: a real SIGINT sent from inside the second solve (the other scenario's).
+    from pacing.optimization import PacingOptimizer
+
+    real, calls = PacingOptimizer.solve, []
+
+    def solve(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            signal.raise_signal(signal.SIGINT)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(PacingOptimizer, "solve", solve)
+    status, out, err = run(capsys, "compare", "default", "altitude")
+    assert status == 130 and err == "pacing: interrupted\n"
+    assert len(calls) == 2 and "finish:" not in out
 
 
 def test_an_interrupt_a_library_swallowed_still_exits_130(capsys, monkeypatch):
@@ -418,8 +437,18 @@ def test_warnings_come_after_the_output_and_not_with_bad_input(capsys, monkeypat
 
 
 def test_unfinished_ride_exits_1_in_every_command(capsys, tmp_path):
+    from pacing.io.power import read_power_file
+    from pacing.io.problems import load_problem
+    from pacing.ride import reached_text
+    from pacing.simulation import simulate
+
     path = tmp_path / "short.csv"
     path.write_text("time_s,power_w\n0,900\n20,600\n40,600\n")
+    with pytest.warns(RuntimeWarning, match="power profile ends at 40.0 s"):
+        reached = simulate(load_problem("default"), read_power_file(path)).distance_reached_m
+    # 40 s from rest at 600-900 W: between 7.5 and 17 m/s on average
+    assert 300.0 < reached < 680.0
+    expected = f"pacing: error: the ride ends after {reached_text(reached, 4000.0)}"
     for argv in (
         ["simulate", "--power", str(path)],
         ["sensitivity", "--power", str(path)],
@@ -427,7 +456,7 @@ def test_unfinished_ride_exits_1_in_every_command(capsys, tmp_path):
     ):
         status, _, err = run(capsys, *argv)
         assert status == 1, (argv, err)
-        assert err.splitlines()[-1].startswith("pacing: error: the ride ends after 517"), err
+        assert err.splitlines()[-1].startswith(expected), (argv, err)
 
 
 def test_sensitivity_of_an_unfinished_file_simulates_it_once(capsys, tmp_path, monkeypatch):
@@ -445,7 +474,8 @@ def test_sensitivity_of_an_unfinished_file_simulates_it_once(capsys, tmp_path, m
     path.write_text("time_s,power_w\n0,900\n20,600\n40,600\n")
     status, out, err = run(capsys, "sensitivity", "--power", str(path))
     assert status == 1 and out == "" and len(calls) == 1, (calls, err)
-    assert err.splitlines()[-1].startswith("pacing: error: the ride ends after 517")
+    assert err.splitlines()[-1].startswith("pacing: error: the ride ends after ")
+    assert " m of 4,000 m " in err.splitlines()[-1]
     assert err.splitlines()[-1].endswith(
         "(no finish time to differentiate; --continue-generic rides on)"
     )

@@ -483,12 +483,19 @@ def _jit_dirs():
     return set(Path(tempfile.gettempdir()).glob("pacing_jit_*"))
 
 
+@pytest.fixture
+def private_tmp(monkeypatch, tmp_path):
+    """The temporary folder of this test alone, so another process's compile cannot count."""
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    return tmp_path
+
+
 def _small_function(name):
     x = ca.SX.sym("x")
     return ca.Function(name, [x], [2 * x])
 
 
-def test_interrupted_compile_leaves_no_files_and_propagates(monkeypatch):
+def test_interrupted_compile_leaves_no_files_and_propagates(monkeypatch, private_tmp):
     from pacing import integrate
 
     before = _jit_dirs()
@@ -515,7 +522,7 @@ def test_interrupted_compile_leaves_no_files_and_propagates(monkeypatch):
     assert integrate.jit_unavailable() is None or "no gcc" in integrate.jit_unavailable()
 
 
-def test_a_slow_or_failed_compile_falls_back_to_the_vm_and_says_why_once(monkeypatch):
+def test_a_slow_or_failed_compile_falls_back_to_the_vm_and_says_why_once(monkeypatch, private_tmp):
     from pacing import integrate
 
     monkeypatch.setattr(integrate, "_JIT_UNAVAILABLE", [])  # this process's memory, restored
@@ -565,7 +572,7 @@ def test_interrupted_compile_stops_the_simulation(monkeypatch):
         simulate(Problem(), dt=0.0437)
 
 
-def test_compiled_function_leaves_no_files():
+def test_compiled_function_leaves_no_files(private_tmp):
     from pacing import integrate
 
     if shutil.which("gcc") is None:
