@@ -18,21 +18,17 @@ import casadi as ca
 import numpy as np
 
 from pacing._arguments import ArgumentTypeError, shown
-from pacing.mesh import Mesh, build_mesh, edges_with_half_lap, knot_positions
+from pacing.mesh import Mesh, build_mesh, knot_positions
 from pacing.model import PARAMETER_NAMES
 from pacing.ocp import SMOOTHING, OptimalControlProblem, Phase, PhaseEnds
 from pacing.problem import Problem
 
 __all__ = [
     "Collocation",
-    "Mesh",
     "PhaseMesh",
     "PhaseTrajectory",
     "Transcription",
-    "build_mesh",
     "collocation_matrices",
-    "edges_with_half_lap",
-    "knot_positions",
     "lagrange_basis",
 ]
 

@@ -3,13 +3,8 @@
 import numpy as np
 import pytest
 
-from pacing.collocation import (
-    Collocation,
-    build_mesh,
-    collocation_matrices,
-    knot_positions,
-    lagrange_basis,
-)
+from pacing.collocation import Collocation, collocation_matrices, lagrange_basis
+from pacing.mesh import build_mesh, knot_positions
 from pacing.problem import Problem
 
 

@@ -17,7 +17,10 @@ boundary, so that a Ctrl-C while they load is reported like any other.
 from __future__ import annotations
 
 import contextlib
+import os
+import sys
 import warnings
+from typing import NoReturn
 
 from pacing import __version__
 from pacing.cli import compare, optimize, report, sensitivity, simulate, track
@@ -115,4 +118,25 @@ def main(argv: list[str] | None = None) -> int:
     return status
 
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+def exit_with(status: int) -> NoReturn:
+    """End the process with ``status``, as the ``pacing`` script and ``python -m pacing`` do.
+
+    An interrupted run ends at once with 130 after flushing its streams: CPython 3.11 kills
+    itself with SIGINT at exit when a KeyboardInterrupt once passed through an ``exec`` (as
+    every module import does), even one that was caught, which a caller other than a shell
+    would see as a death by signal rather than the documented status.
+    """
+    if status == EXIT_INTERRUPTED:
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(OSError, ValueError):
+                stream.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
+def console() -> NoReturn:
+    """The ``pacing`` console script: :func:`main` on ``sys.argv``, then :func:`exit_with`."""
+    exit_with(main())
+
+
+__all__ = ["COMMANDS", "build_parser", "console", "exit_with", "main"]

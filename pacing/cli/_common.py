@@ -30,7 +30,6 @@ __all__ = [
     "add_output_options",
     "add_power_options",
     "add_problem_options",
-    "clock",
     "figure_writer",
     "integer_in",
     "one_line",
@@ -76,13 +75,6 @@ _LINE_BREAKS = re.compile(r"\s*[\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]+\s*")
 def one_line(text: object) -> str:
     """``text`` as one line: every run of white space holding a line break becomes a space."""
     return _LINE_BREAKS.sub(" ", str(text)).strip()
-
-
-def clock(seconds: float | None, decimals: int = 3) -> str:
-    """``m:ss.sss`` for a time in seconds: :func:`pacing.ride.clock`, imported on first use."""
-    from pacing.ride import clock as ride_clock
-
-    return ride_clock(seconds, decimals)
 
 
 def unfinished_ride(result: Ride | UnfinishedRide, hint: str) -> UnfinishedRide:

@@ -9,7 +9,6 @@ from pacing.cli._common import (
     CommandError,
     add_output_options,
     add_problem_options,
-    clock,
     figure_writer,
     integer_in,
     print_problem_header,
@@ -60,6 +59,8 @@ def _solve(args, problem):
 
 def _print_laps(result) -> None:
     """The lap schedule: half-lap and lap times, cumulative clock, power and speed."""
+    from pacing.ride import clock
+
     print()
     print(
         f"  {'lap':>5}{'distance':>10}{'half lap':>10}{'lap':>9}{'cumulative':>12}"
@@ -77,6 +78,8 @@ def _print_laps(result) -> None:
 
 def _print_summary(result) -> None:
     """Finish, the start, W' at the line, the solver's work and the warnings."""
+    from pacing.ride import clock
+
     summary = result.summary()
     duration = result.finish_time_s
     print()
