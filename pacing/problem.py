@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING
 
 from pacing import altitude, atmosphere, physics
 from pacing._arguments import check_type
 from pacing.profile import GenericProfile
 from pacing.velodrome import Velodrome
+
+if TYPE_CHECKING:
+    from pacing.team import Team
 
 
 def _check_bool(section: str, name: str, value) -> None:
@@ -309,8 +313,15 @@ class Problem:
     profile: GenericProfile = field(default_factory=GenericProfile)
     name: str = "default"
     """Short name of the problem."""
+    team: Team | None = None
+    """A team pursuit's squad (:mod:`pacing.team`); None for one rider. The problem's
+    ``rider`` and ``bike`` are then the reference the race distance is measured with (and
+    the values a problem file's ``[[team.rider]]`` tables start from)."""
 
     def __post_init__(self):
+        from pacing.team import Team
+
+        check_type("Problem", "team", self.team, Team, "a pacing.team.Team", optional=True)
         for section, cls in SECTIONS.items():
             check_type(
                 "Problem",

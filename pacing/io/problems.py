@@ -1,10 +1,12 @@
 """Problem files: TOML with units in the key names, strictly checked.
 
 A problem file has the tables ``[rider]``, ``[bike]``, ``[environment]``, ``[velodrome]`` and
-``[event]``, and optionally ``[profile]`` (a generic power profile) and top-level ``name`` and
-``description``. Every table may carry ``source`` and ``<key>_source`` strings saying where
-values came from. ``[velodrome]`` may name a built-in or file velodrome with
-``preset = "saint-quentin"`` (or a path relative to the problem file) and override its keys.
+``[event]``, and optionally ``[profile]`` (a generic power profile), ``[team]`` with
+``[[team.rider]]`` tables (a team pursuit's squad, :mod:`pacing.io.team_problems`) and
+top-level ``name`` and ``description``. Every table may carry ``source`` and
+``<key>_source`` strings saying where values came from. ``[velodrome]`` may name a built-in
+or file velodrome with ``preset = "saint-quentin"`` (or a path relative to the problem file)
+and override its keys.
 
 An unknown key, a missing required key or a value out of range is a ``ValueError`` whose
 one-line message names the file and the key; when the value came from an override
@@ -25,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from pacing.io._files import read_text
+from pacing.io.team_problems import team_from_table
 from pacing.problem import SECTIONS, Problem, field_names
 from pacing.velodrome import Velodrome
 
@@ -287,7 +290,7 @@ def problem_from_dict(
     if not isinstance(data, dict):
         raise TypeError(f"problem_from_dict: data must be a dict, got {type(data).__name__}")
     base_dir = base_dir or Path.cwd()
-    known_top = set(SECTIONS) | {"name", "description", "source"}
+    known_top = set(SECTIONS) | {"name", "description", "source", "team"}
     for key in data:
         if key not in known_top:
             known = ", ".join(sorted(known_top))
@@ -335,6 +338,8 @@ def problem_from_dict(
     name = data.get("name", Path(where).stem)
     if not isinstance(name, str):
         raise ValueError(f"{where}: 'name' must be a string, got {name!r}")
+    if "team" in data:  # each team rider starts from the file's [rider] and [bike]
+        parts["team"] = team_from_table(data["team"], parts["rider"], parts["bike"], where)
     return Problem(name=name, **parts)
 
 

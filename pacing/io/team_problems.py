@@ -1,0 +1,109 @@
+"""The ``[team]`` table of a problem file: a team pursuit's squad.
+
+::
+
+    [team]
+    change_distance_m = 2.1          # extra path per change [m]
+    finishers = 3                    # the time is taken on the third rider
+    [team.drafting]
+    factors = [0.96, 0.665, 0.595, 0.595]   # CdA factor by position, leader first
+    source = "..."
+    [[team.rider]]
+    name = "A"
+    cp_w = 407.0                     # any [rider] key; the rest from the file's [rider]
+    [team.rider.bike]
+    chainring_teeth = 62             # any [bike] key; the rest from the file's [bike]
+
+Every table may carry ``source`` and ``<key>_source`` strings. An unknown key or a bad value
+is a one-line ``ValueError`` naming the file and the key (``team.rider[2].cp_w``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from pacing.problem import Bike, Rider, field_names
+from pacing.team import Drafting, Team, TeamRider
+
+__all__ = ["team_from_table"]
+
+TEAM_KEYS = ("change_distance_m", "finishers", "drafting", "rider")
+"""Keys of ``[team]`` (besides ``source`` notes)."""
+
+
+def _notes_ok(key: str, value: Any, known, section: str, where: str) -> bool:
+    """True for a ``source`` / ``<key>_source`` note (a string, else ValueError)."""
+    if key == "source" or (key.endswith("_source") and key[: -len("_source")] in known):
+        if not isinstance(value, str):
+            raise ValueError(f"{where}: '{section}.{key}' must be a string, got {value!r}")
+        return True
+    return False
+
+
+def _table(value: Any, section: str, where: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ValueError(f"{where}: '{section}' must be a table, got {value!r}")
+    return value
+
+
+def _fields(table: dict, known, section: str, where: str, extra=()) -> dict[str, Any]:
+    """The known keys of ``table`` (lists as tuples); unknown ones refused by name."""
+    out = {}
+    for key, value in table.items():
+        if key in known or key in extra:
+            out[key] = tuple(value) if isinstance(value, list) else value
+        elif not _notes_ok(key, value, known, section, where):
+            allowed = ", ".join([*known, *extra])
+            raise ValueError(f"{where}: unknown key '{section}.{key}' (known keys: {allowed})")
+    return out
+
+
+def _built(build, where: str, section: str):
+    try:
+        return build()
+    except (ValueError, TypeError) as exc:
+        message = str(exc)
+        raise ValueError(
+            f"{where}: {message if message.startswith(section) else f'{section}: {message}'}"
+        ) from None
+
+
+def _team_rider(table: Any, k: int, rider: Rider, bike: Bike, where: str) -> TeamRider:
+    section = f"team.rider[{k}]"
+    table = dict(_table(table, section, where))
+    bike_table = _table(table.pop("bike", {}), f"{section}.bike", where)
+    kwargs = _fields(table, field_names(Rider), section, where, extra=("name",))
+    if "name" not in kwargs:
+        raise ValueError(f"{where}: missing '{section}.name'")
+    name = kwargs.pop("name")
+    if "cda_m2" not in kwargs and {"height_m", "drag_coefficient"} <= set(kwargs):
+        kwargs["cda_m2"] = None
+    bike_kwargs = _fields(bike_table, field_names(Bike), f"{section}.bike", where)
+    own_rider = _built(lambda: dataclasses.replace(rider, **kwargs), where, section)
+    own_bike = _built(lambda: dataclasses.replace(bike, **bike_kwargs), where, f"{section}.bike")
+    return _built(lambda: TeamRider(name, own_rider, own_bike), where, section)
+
+
+def team_from_table(table: Any, rider: Rider, bike: Bike, where: str) -> Team:
+    """The :class:`pacing.team.Team` of a problem file's ``[team]`` table.
+
+    Parameters
+    ----------
+    table : dict
+        The parsed ``[team]`` table.
+    rider, bike : Rider, Bike
+        The file's ``[rider]`` and ``[bike]``: each team rider's values start from them.
+    where : str
+        The file, for messages.
+    """
+    table = _fields(_table(table, "team", where), TEAM_KEYS, "team", where)
+    riders = table.get("rider")
+    if not isinstance(riders, tuple) or not riders:
+        raise ValueError(f"{where}: [team] needs [[team.rider]] tables (one per rider)")
+    squad = tuple(_team_rider(t, k, rider, bike, where) for k, t in enumerate(riders))
+    drafting = _table(table.get("drafting", {}), "team.drafting", where)
+    draft_kwargs = _fields(drafting, ("factors", "source"), "team.drafting", where)
+    draft = _built(lambda: Drafting(**draft_kwargs), where, "team.drafting")
+    rest = {k: table[k] for k in ("change_distance_m", "finishers") if k in table}
+    return _built(lambda: Team(squad, draft, **rest), where, "team")
