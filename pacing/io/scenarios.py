@@ -6,13 +6,12 @@ a CSV file of problem keys and values.
 
 from __future__ import annotations
 
-import csv
 import os
 from pathlib import Path
 from typing import Any
 
 from pacing._arguments import number_from_text
-from pacing.io._files import read_text
+from pacing.io._csv import read_table
 from pacing.io.problems import load_problem
 from pacing.problem import Problem
 
@@ -72,24 +71,11 @@ def read_scenario_table(path: str | os.PathLike) -> list[dict[str, Any]]:
         number (or true/false), no rows.
     """
     path = Path(path)
-    text = read_text(path, "CSV text file", "utf-8-sig")
-    lines = [(n, raw) for n, raw in enumerate(text.splitlines(), 1) if raw.strip()]
-    lines = [(n, raw) for n, raw in lines if not raw.lstrip().startswith("#")]
-    if not lines:
-        raise ValueError(f"{path}: no header row of problem keys (e.g. rider.cda_m2,rider.cp_w)")
-    number, header = lines[0]
-    keys = [cell.strip() for cell in next(csv.reader([header]))]
+    number, keys, cells = read_table(path, "problem keys (e.g. rider.cda_m2,rider.cp_w)", "keys")
     for key in keys:
         if key.count(".") != 1 or not all(key.split(".")):
             raise ValueError(f"{path}: line {number}: {key!r} is not a problem key SECTION.KEY")
-    rows = []
-    for number, raw in lines[1:]:
-        cells = next(csv.reader([raw]))
-        if len(cells) != len(keys):
-            raise ValueError(
-                f"{path}: line {number}: {len(cells)} cells for the {len(keys)} keys of the header"
-            )
-        rows.append({k: _cell(c, path, number, k) for k, c in zip(keys, cells, strict=True)})
+    rows = [{k: _cell(c, path, n, k) for k, c in zip(keys, row, strict=True)} for n, row in cells]
     if not rows:
         raise ValueError(f"{path}: no scenarios after the header")
     return rows

@@ -19,7 +19,7 @@ from pacing.io._files import read_text
 __all__ = ["parse_splits", "read_splits"]
 
 
-def _split_time(cell: str) -> float:
+def clock_seconds(cell: str) -> float:
     """Seconds from ``"250.68"``, ``"4:10.68"`` or ``"0:04:10.68"``."""
     parts = cell.split(":")
     if len(parts) > 3:
@@ -61,7 +61,7 @@ def _row(cells, header, line, source, number, previous) -> tuple[int, float, flo
     """``(line number, distance [m], time [s])`` of one split line, checked."""
     try:
         distance = float(cells[header[0]])
-        time_s = _split_time(cells[header[1]])
+        time_s = clock_seconds(cells[header[1]])
     except (ValueError, IndexError):
         raise ValueError(
             f"{source}, line {number}: expected a distance [m] and a time [s or m:ss.ss], "

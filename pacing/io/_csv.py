@@ -1,0 +1,61 @@
+"""A small CSV table: a header row of column names, then rows, every failure one line.
+
+A private module of :mod:`pacing.io`: the sweep's scenario table and a team's turn plan are
+read through it, so a bad line reads the same whichever reader met it.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from pacing.io._files import read_text
+
+__all__ = ["Table", "read_table"]
+
+Table = tuple[int, list[str], list[tuple[int, list[str]]]]
+"""``(header line number, column names, [(line number, cells), ...])``."""
+
+
+def _cells(raw: str, path: Path, number: int) -> list[str]:
+    try:
+        return [cell.strip() for cell in next(csv.reader([raw]))]
+    except csv.Error as exc:  # e.g. a cell longer than the csv module's field limit
+        raise ValueError(f"{path}: line {number}: not a CSV line ({exc})") from None
+
+
+def read_table(path: Path, header_hint: str, columns: str = "columns") -> Table:
+    """The header and rows of a CSV file; blank lines and lines starting with ``#`` skipped.
+
+    Parameters
+    ----------
+    path : Path
+        The file (UTF-8, a byte order mark allowed).
+    header_hint : str
+        What the header should hold, for the message when there is none
+        (``"problem keys (e.g. rider.cda_m2,rider.cp_w)"``).
+    columns : str
+        What the header's cells are called in messages (``"keys"``).
+
+    Raises
+    ------
+    ValueError
+        One line naming the file (and the line): no such file, no header, a row with another
+        number of cells than the header.
+    """
+    text = read_text(path, "CSV text file", "utf-8-sig")
+    lines = [(n, raw) for n, raw in enumerate(text.splitlines(), 1) if raw.strip()]
+    lines = [(n, raw) for n, raw in lines if not raw.lstrip().startswith("#")]
+    if not lines:
+        raise ValueError(f"{path}: no header row of {header_hint}")
+    number, header = lines[0][0], _cells(lines[0][1], path, lines[0][0])
+    rows = []
+    for n, raw in lines[1:]:
+        cells = _cells(raw, path, n)
+        if len(cells) != len(header):
+            raise ValueError(
+                f"{path}: line {n}: {len(cells)} cells for the {len(header)} {columns} of "
+                "the header"
+            )
+        rows.append((n, cells))
+    return number, header, rows
