@@ -92,8 +92,8 @@ def plan_from_laps(problem, turns: Sequence[TurnRow], where: str = "turn plan") 
     ValueError
         One line naming ``where`` and the turn: an unknown rider, a length that is not > 0, a
         turn end about halfway between two change points (:data:`AMBIGUOUS_LAPS`), two turns
-        ending at one point, turns that do not reach the finish, a leader out of rotation, more than one
-        pull-off or a plan the squad cannot finish.
+        ending at one point, turns that do not reach the finish, a leader out of rotation,
+        more than one pull-off or a plan the squad cannot finish.
     """
     team = problem.team
     if team is None:
