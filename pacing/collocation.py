@@ -195,11 +195,12 @@ class Transcription:
         self.method = method
         self.tau, cmat, dvec = collocation_matrices(method.degree, method.scheme)
         self.phases = tuple(self._lay_out(phase, ocp.problem) for phase in ocp.phases)
-        p = ca.MX.sym("p", len(PARAMETER_NAMES))
+        self.names = ocp.parameter_names  # the model's, or a statement's own
+        p = ca.MX.sym("p", len(self.names))
         self.free = tuple(ocp.free_parameters)
         free = ca.MX.sym("free", len(self.free))
-        pq = _substituted(p, free, self.free)  # p with the free parameters in their places
-        q = {name: pq[i] for i, name in enumerate(PARAMETER_NAMES)}
+        pq = _substituted(p, free, self.free, self.names)  # the free parameters in place
+        q = {name: pq[i] for i, name in enumerate(self.names)}
         self._blocks: list[tuple[str, tuple[int, int]]] = []
         self._g: list[tuple[ca.MX, float, float]] = []
         symbols, knots, ends, penalty = [], {}, {}, 0
@@ -279,7 +280,7 @@ class Transcription:
             )
             trk = track.map(d * n)(ca.reshape(at, 1, d * n), p)  # interval by interval
         else:
-            trk = ca.DM.zeros(2, d * n)  # read from the distance state instead
+            trk = ca.DM.zeros(track.size1_out(0), d * n)  # read from the distance state
         interval = _interval_function(phase, track, d, cmat, dvec)
         res, x_end, path = interval.map(n)(x[:, :-1], xc, u, h, trk, ca.repmat(p, 1, n))
         self._add(res, 0.0, 0.0)
@@ -394,7 +395,7 @@ class Transcription:
         """``pvec`` with the free parameters at their values in the solution ``vector``."""
         out = np.array(pvec, dtype=float)
         for name, value in self.free_values(vector).items():
-            out[PARAMETER_NAMES.index(name)] = value
+            out[self.names.index(name)] = value
         return out
 
     def _phase_values(self, pm: PhaseMesh, parts: dict, pvec: np.ndarray) -> tuple:
@@ -464,8 +465,10 @@ class Transcription:
         return out
 
 
-def _substituted(p: ca.MX, free: ca.MX, names: tuple[str, ...]) -> ca.MX:
-    """The parameter vector ``p`` with the entries called ``names`` replaced by ``free``.
+def _substituted(
+    p: ca.MX, free: ca.MX, names: tuple[str, ...], order: tuple[str, ...] = PARAMETER_NAMES
+) -> ca.MX:
+    """The parameter vector ``p`` (entries named by ``order``) with ``names`` set to ``free``.
 
     The track lengths lay the distance mesh's knots and may not be free.
     """
@@ -477,7 +480,7 @@ def _substituted(p: ca.MX, free: ca.MX, names: tuple[str, ...]) -> ca.MX:
             f"free parameters may not include the track lengths that lay the mesh: "
             f"{', '.join(sorted(fixed))}"
         )
-    rows = [free[names.index(n)] if n in names else p[i] for i, n in enumerate(PARAMETER_NAMES)]
+    rows = [free[names.index(n)] if n in names else p[i] for i, n in enumerate(order)]
     return ca.vertcat(*rows)
 
 
@@ -491,7 +494,8 @@ def _interval_function(phase: Phase, track: ca.Function, d: int, cmat, dvec) -> 
     nx = len(phase.states)
     x0, xc = ca.SX.sym("x0", nx), ca.SX.sym("xc", nx, d)
     u, h = ca.SX.sym("u", 1, d), ca.SX.sym("h")
-    tr, pp = ca.SX.sym("tr", 2, d), ca.SX.sym("p", len(PARAMETER_NAMES))
+    # the track's rows and the parameters' size are the statement's (the model's by default)
+    tr, pp = ca.SX.sym("tr", track.size1_out(0), d), ca.SX.sym("p", track.size1_in(1))
     pts = ca.horzcat(x0, xc)
     residuals, paths = [], []
     for r in range(1, d + 1):

@@ -256,12 +256,33 @@ class OptimalControlProblem:
     needs (:mod:`pacing.targets`). State bounds computed from the problem's value must hold
     over the whole range (state a W' range with the problem's ``w_prime_j`` at its top)."""
 
+    parameter_names: tuple[str, ...] = PARAMETER_NAMES
+    """Names of the statement's parameter vector ``p``: the model's
+    (:data:`pacing.model.PARAMETER_NAMES`), or a statement's own that starts with them (the
+    problem's, whose track geometry lays the distance mesh) and goes on with its own (a team
+    pursuit's riders and plan, :mod:`pacing.team_ocp`)."""
+    parameter_values: tuple[float, ...] | None = None
+    """Values of a statement's own parameter vector, by :attr:`parameter_names`; None for
+    the model's, from :attr:`problem`."""
+
     def __post_init__(self):
+        names, n = self.parameter_names, len(PARAMETER_NAMES)
+        if tuple(names[:n]) != PARAMETER_NAMES or len(set(names)) != len(names):
+            raise ValueError(
+                "parameter_names must start with pacing.model.PARAMETER_NAMES and name each "
+                "parameter once"
+            )
+        if (self.parameter_values is None) != (len(names) == n) or (
+            self.parameter_values is not None and len(self.parameter_values) != len(names)
+        ):
+            raise ValueError(
+                f"parameter_values must give the {len(names)} values of parameter_names "
+                "(None for the model's own)"
+            )
         for name, bounds in self.free_parameters.items():
-            if name not in PARAMETER_NAMES:
+            if name not in names:
                 raise ValueError(
-                    f"free parameter {name!r} is not a model parameter (known: "
-                    f"{', '.join(PARAMETER_NAMES)})"
+                    f"free parameter {name!r} is not a model parameter (known: {', '.join(names)})"
                 )
             lower, upper, guess = bounds
             if not lower <= guess <= upper:
@@ -272,7 +293,9 @@ class OptimalControlProblem:
 
     @property
     def parameters(self) -> np.ndarray:
-        """The model parameter vector of :attr:`problem`."""
+        """The parameter vector: :attr:`problem`'s model parameters, or the statement's own."""
+        if self.parameter_values is not None:
+            return np.array(self.parameter_values, dtype=float)
         return parameter_vector(self.problem.parameters())
 
     def phase(self, name: str) -> Phase:

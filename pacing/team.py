@@ -43,7 +43,7 @@ BROKER_POWER_RATIOS = (1.0, 0.71, 0.64, 0.64)
 """Power by position over the leader's at 60 km/h, measured with SRM cranks on a national
 squad (Broker, Kyle & Burke 1999: 607, 430, 389 and 389 W for positions 1-4)."""
 
-DEFAULT_DRAFTING_FACTORS = (0.96, 0.665, 0.595, 0.595)
+DEFAULT_DRAFTING_FACTORS = (0.96, 0.657, 0.584, 0.584)
 """Drag-area factors of positions 1-4 [-] (CdA in the line over CdA alone).
 
 The leader's 0.96 is Fitton, Symons & Caddy (2018), who measured drag reductions of 4, 42,
@@ -54,8 +54,10 @@ not Broker's measured 0.71: so the followers' factors are derived from Broker, K
 (``team-pursuit``), the lap-mean crank power of position j over the leader's is
 ``(f_j D + R) / (f_1 D + R)`` with D the aerodynamic and R the rolling and scrub part of a
 lone rider's power; solving for ``f_j`` with Broker's ratios (:data:`BROKER_POWER_RATIOS`)
-gives 0.665, 0.595, 0.595 (drag reductions of 33, 40 and 40 %, within the 40 % of the CFD of
-Defraeye et al. 2014). ``tests/test_team.py`` checks the model against Broker's ratios."""
+gives 0.657, 0.584, 0.584 (:func:`pacing.team_drafting.factors_from_ratios`; drag reductions
+of 34, 42 and 42 %, near the 40 % of the CFD of Defraeye et al. 2014). The model's leader
+then pedals 603 W at 60 km/h, Broker's 607 W. ``tests/test_team.py`` checks the model
+against Broker's ratios."""
 
 DEFAULT_CHANGE_DISTANCE_M = 2.1
 """Extra path the team rides at each change [m]: the leader's swing up the banking and back

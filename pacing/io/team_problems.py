@@ -6,7 +6,7 @@
     change_distance_m = 2.1          # extra path per change [m]
     finishers = 3                    # the time is taken on the third rider
     [team.drafting]
-    factors = [0.96, 0.665, 0.595, 0.595]   # CdA factor by position, leader first
+    factors = [0.96, 0.657, 0.584, 0.584]   # CdA factor by position, leader first
     source = "..."
     [[team.rider]]
     name = "A"

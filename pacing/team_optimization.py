@@ -1,0 +1,236 @@
+"""The optimal speed profile of a team riding a given turn plan, solved with IPOPT.
+
+:class:`TeamOptimizer` builds the NLP of a squad's team pursuit once
+(:func:`pacing.team_ocp.team_pursuit` transcribed by :class:`pacing.collocation.Transcription`)
+and solves it for any :class:`pacing.team.TurnPlan`: the plan is parameter values only, so
+one NLP serves every order, turn length and pull-off, each solve warm-started from the last.
+:func:`optimize_team_plan` is the one-call form. The search over plans is
+:mod:`pacing.team_search`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+
+from pacing._arguments import check_type
+from pacing.collocation import Collocation, Transcription
+from pacing.ocp import OptimalControlProblem
+from pacing.optimization import IpoptSettings, _fitted, _run
+from pacing.optimum import SolverStats
+from pacing.problem import Problem, check_problem
+from pacing.team import TurnPlan
+from pacing.team_ocp import team_layout, team_pursuit
+from pacing.team_result import TeamPacing, team_pacing
+
+__all__ = ["TEAM_SETTINGS", "TeamOptimizer", "default_plan", "optimize_team_plan"]
+
+TEAM_SETTINGS = IpoptSettings(expand=True)
+"""IPOPT's settings for a team: the NLP expanded to one SX graph (about 10 s to build for a
+squad of four, then about 0.05 s an iteration against 0.1 s unexpanded; benchmarks/)."""
+
+PULL_OFF_GUESS_M = 3000.0
+"""Where :func:`default_plan` lets the fourth rider pull off [m] (squads do it at 2.5-3.3 km)."""
+
+
+def default_plan(problem: Problem) -> TurnPlan:
+    """A plan to start from: a first turn of three segments, then one-lap turns.
+
+    The riders start in the order of the team; a squad with a rider more than the finishers
+    lets the leader of the turn that ends nearest :data:`PULL_OFF_GUESS_M` pull off.
+    """
+    layout = team_layout(problem)
+    segments, edges = layout.segments, np.array(layout.edges)
+    turns = [min(3, segments)]
+    while sum(turns) < segments:
+        turns.append(min(2, segments - sum(turns)))
+    if len(turns) > 1 and turns[-1] == 1:
+        turns[-2] += turns.pop()
+    pull_off = None
+    if len(problem.team.riders) > problem.team.finishers and len(turns) > 1:
+        ends = edges[np.cumsum(turns)[:-1]]
+        pull_off = int(np.argmin(np.abs(ends - PULL_OFF_GUESS_M)))
+    return TurnPlan(tuple(range(layout.riders)), tuple(turns), pull_off)
+
+
+class TeamOptimizer:
+    """A built NLP for one squad's team pursuit, solvable for any turn plan and values.
+
+    A problem with the same number of riders, power-limit models, event and track (so the
+    same segments) may change any number (masses, CdA, CP, W', gears, drafting factors, the
+    change cost, the air) between solves.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        method: Collocation | None = None,
+        *,
+        solver: IpoptSettings | None = None,
+        start_phase_m: float | None = None,
+    ):
+        """Build the NLP.
+
+        Parameters
+        ----------
+        problem : Problem
+            A problem with a team (:attr:`pacing.problem.Problem.team`).
+        method : Collocation, optional
+            Discretisation (default ``Collocation()``).
+        solver : IpoptSettings, optional
+            IPOPT's settings (default :data:`TEAM_SETTINGS`).
+        start_phase_m : float, optional
+            Length of the standing start's time-domain phase [m].
+        """
+        check_problem("TeamOptimizer", problem)
+        check_type(
+            "TeamOptimizer",
+            "method",
+            method,
+            Collocation,
+            "a pacing.Collocation or None",
+            optional=True,
+        )
+        check_type(
+            "TeamOptimizer",
+            "solver",
+            solver,
+            IpoptSettings,
+            "a pacing.IpoptSettings or None",
+            optional=True,
+        )
+        t0 = time.perf_counter()
+        self.layout = team_layout(problem)
+        self.method = method or Collocation()
+        self.settings = solver or TEAM_SETTINGS
+        self.start_phase_m = start_phase_m
+        self.template = problem
+        self.statement = self.state(problem, default_plan(problem))
+        self.transcription = Transcription(self.statement, self.method)
+        self.solver = ca.nlpsol("team", "ipopt", self.transcription.nlp, self.settings.options())
+        self._warm: ca.Function | None = None
+        self._previous: dict[str, np.ndarray] | None = None
+        self.build_s = time.perf_counter() - t0
+
+    def state(self, problem: Problem, plan: TurnPlan) -> OptimalControlProblem:
+        """The statement for ``problem``'s team riding ``plan``."""
+        check_type("TeamOptimizer", "plan", plan, TurnPlan, "a pacing.team.TurnPlan")
+        return team_pursuit(problem, self.method, plan=plan, start_phase_m=self.start_phase_m)
+
+    @property
+    def _warm_solver(self) -> ca.Function:
+        if self._warm is None:
+            options = self.settings.options(warm=True)
+            self._warm = ca.nlpsol("team_warm", "ipopt", self.transcription.nlp, options)
+        return self._warm
+
+    def check_compatible(self, problem: Problem) -> None:
+        """ValueError if ``problem`` needs another NLP (squad size, limits, event, track)."""
+        t, p = self.template, problem
+        same = (
+            p.team is not None
+            and team_layout(p) == self.layout
+            and t.event == p.event
+            and t.velodrome.lap_length_m == p.velodrome.lap_length_m
+        )
+        if not same:
+            raise ValueError(
+                "this team optimiser was built for another squad size, power-limit model, "
+                "event or track; build a new TeamOptimizer"
+            )
+
+    def solve(
+        self,
+        plan: TurnPlan,
+        problem: Problem | None = None,
+        *,
+        warm_start: bool = True,
+        start: TeamPacing | None = None,
+    ) -> TeamPacing:
+        """The fastest ride of ``plan`` (for ``problem``, default the one built for).
+
+        Parameters
+        ----------
+        plan : TurnPlan
+            Order, turns (in segments) and pull-off.
+        problem : Problem, optional
+            The squad and race (the optimiser's by default; see :meth:`check_compatible`).
+        warm_start : bool
+            Start from the previous solution (or ``start``) with its multipliers and
+            :data:`pacing.optimization.WARM_START_OPTIONS`; False starts from that point
+            with IPOPT's usual start, or from the statement's guess if there is none.
+        start : TeamPacing, optional
+            A solution to start from instead of the previous one.
+        """
+        problem = self.template if problem is None else check_problem("solve", problem)
+        self.check_compatible(problem)
+        statement = self.state(problem, plan)
+        tr, pvec = self.transcription, statement.parameters
+        lbx, ubx = tr.bounds(statement)
+        args = {"p": pvec, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
+        previous = start.raw if start is not None else self._previous
+        solver = self.solver
+        if previous is None:
+            args["x0"] = np.clip(tr.initial_guess(statement), lbx, ubx)
+        else:
+            args["x0"] = np.clip(previous["x"], lbx, ubx)
+            if warm_start:
+                solver = self._warm_solver
+                args["lam_x0"] = _fitted(previous["lam_x"], lbx.size)
+                args["lam_g0"] = _fitted(previous["lam_g"], tr.lbg.size)
+        t0 = time.perf_counter()
+        sol = _run(solver, args)
+        stats = solver.stats()
+        raw = {k: np.asarray(v).ravel() for k, v in sol.items()}
+        solver_stats = SolverStats(
+            status=str(stats.get("return_status", "unknown")),
+            success=bool(stats.get("success", False)),
+            iterations=int(stats.get("iter_count", -1)),
+            build_s=self.build_s,
+            solve_s=time.perf_counter() - t0,
+            objective=float(raw["f"][0]),
+        )
+        if solver_stats.success:
+            self._previous = raw
+        raw["parameters"] = pvec
+        return team_pacing(tr, statement, self.layout, plan, raw, solver_stats)
+
+
+def optimize_team_plan(
+    problem: Problem,
+    plan: TurnPlan | None = None,
+    method: Collocation | None = None,
+    *,
+    solver: IpoptSettings | None = None,
+) -> TeamPacing:
+    """The optimal speed profile of ``problem``'s team riding ``plan``.
+
+    Parameters
+    ----------
+    problem : Problem
+        A problem with a team (the built-in ``team-pursuit``, say).
+    plan : TurnPlan, optional
+        Order, turns and pull-off (default :func:`default_plan`).
+    method : Collocation, optional
+        Discretisation (default ``Collocation()``).
+    solver : IpoptSettings, optional
+        IPOPT's settings (default :data:`TEAM_SETTINGS`; ``IpoptSettings()`` builds in under
+        a second and solves about twice as slowly).
+
+    Returns
+    -------
+    TeamPacing
+        The ride, each rider and each turn; check ``result.success``.
+    """
+    check_problem("optimize_team_plan", problem)
+    optimizer = TeamOptimizer(problem, method, solver=solver)
+    return optimizer.solve(plan or default_plan(problem), warm_start=False)
+
+
+def with_drafting(problem: Problem, factors) -> Problem:
+    """``problem`` with the team's drafting factors replaced (positions from the leader)."""
+    team = problem.team
+    return replace(problem, team=replace(team, drafting=replace(team.drafting, factors=factors)))
