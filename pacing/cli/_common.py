@@ -283,20 +283,29 @@ def print_finish(ride: Ride) -> None:
 
 
 def print_problem_header(problem: Problem) -> None:
-    """Print the problem's rider, bike and air in four lines (five with an altitude model)."""
+    """Print the problem's rider, bike and air in four lines (five with an altitude model).
+
+    A squad's riders, each with their gear, stand in place of the rider and the bike.
+    """
     r, b, e, v = problem.rider, problem.bike, problem.environment, problem.velodrome
     print(
         f"Problem {problem.name}: {problem.event.describe()} on {v.name} ({v.lap_length_m:g} m lap)"
     )
-    print(
-        f"  rider {r.mass_kg:g} kg, CdA {r.drag_area_m2:.3f} m^2, CP {r.cp_w:g} W, "
-        f"W' {r.w_prime_j / 1000:g} kJ, peak {r.peak_power_w:g} W at {r.optimal_cadence_rpm:g} rpm"
-    )
-    print(
-        f"  bike {b.mass_kg:g} kg, {b.chainring_teeth}x{b.sprocket_teeth} "
-        f"({b.development_m:.2f} m), efficiency {100 * b.efficiency:.2f} %, "
-        f"mu_R {b.rolling_resistance:g}"
-    )
+    if problem.team is not None:
+        from pacing.cli.team import print_squad
+
+        print_squad(problem)  # each rider's own numbers and gear
+    else:
+        print(
+            f"  rider {r.mass_kg:g} kg, CdA {r.drag_area_m2:.3f} m^2, CP {r.cp_w:g} W, "
+            f"W' {r.w_prime_j / 1000:g} kJ, peak {r.peak_power_w:g} W at "
+            f"{r.optimal_cadence_rpm:g} rpm"
+        )
+        print(
+            f"  bike {b.mass_kg:g} kg, {b.chainring_teeth}x{b.sprocket_teeth} "
+            f"({b.development_m:.2f} m), efficiency {100 * b.efficiency:.2f} %, "
+            f"mu_R {b.rolling_resistance:g}"
+        )
     print(
         f"  air {e.air_density:.4f} kg/m^3 ({e.temperature_c:g} degC, "
         f"{e.air_pressure_pa / 100:.1f} hPa, {e.relative_humidity_pct:g} % RH)"

@@ -5,8 +5,8 @@ The rules:
 - a path option given as an empty string is refused (it names no file; ``--out ''`` would
   write into the current directory);
 - an output (``--json``, ``--csv``, ``--plot``, ``--write-problem``, ``export --out``) never
-  overwrites an input (``--problem``, ``--velodrome``, ``--power``, ``--splits``, ``BASE``,
-  ``OTHER``, ``FILE``), compared by resolved path (a built-in name by the file it names;
+  overwrites an input (``--problem``, ``--velodrome``, ``--power``, ``--splits``, ``--turns``,
+  ``BASE``, ``OTHER``, ``FILE``), compared by resolved path (a built-in name by the file it names;
   without ``--problem``, the default problem's file), nor another output of the same command;
 - its directory must exist and it must not be a directory itself;
 - ``--plot OUT`` needs an image suffix matplotlib can write (``.png``, ``.pdf``, ``.svg``, ...),
@@ -30,6 +30,7 @@ INPUT_OPTIONS = {
     "velodrome": "--velodrome",
     "power": "--power",
     "splits": "--splits",
+    "turns": "--turns",
     "base": "BASE",
     "other": "OTHER",
     "files": "FILE",

@@ -18,6 +18,7 @@ from pacing.cli._common import (
     print_problem_header,
     write_outputs,
 )
+from pacing.cli.team import add_turns_option
 
 INTERVALS = (16, 20000)
 """Range of ``--intervals``: :class:`pacing.collocation.Collocation`'s ``intervals``."""
@@ -32,6 +33,11 @@ def run(args) -> int:
     from pacing.io.problems import load_problem
 
     problem = load_problem(args.problem, args.overrides)
+    _check_turns(args, problem)
+    if problem.team is not None:
+        from pacing.cli.team import run_optimize
+
+        return run_optimize(args, problem, _settings(args)[0])
     if args.target_time is not None or args.target_distance is not None:
         return _run_target(args, problem)
     result = _solve(args, problem)
@@ -46,6 +52,22 @@ def run(args) -> int:
             + (" (last iterate written to the JSON file)" if args.json else "")
         )
     return 0
+
+
+def _check_turns(args, problem) -> None:
+    """Bad input (exit 2): ``--turns`` without a team, or a target for a team."""
+    if args.turns is not None and problem.team is None:
+        raise CommandError(
+            f"--turns is for a team pursuit; problem {problem.name!r} has no [team] table "
+            "(try --problem team-pursuit)",
+            EXIT_BAD_INPUT,
+        )
+    if problem.team is not None and (args.target_time or args.target_distance):
+        raise CommandError(
+            "--target-time and --target-distance are for a single rider; a team pursuit's "
+            "plan is its fastest",
+            EXIT_BAD_INPUT,
+        )
 
 
 def _settings(args):
@@ -284,6 +306,7 @@ def register(sub) -> None:
         csv="write the optimal trajectory as CSV",
         plot="draw power, speed, lean and W' balance",
     )
+    add_turns_option(p, "ride this plan instead of searching for the fastest")
     target = p.add_mutually_exclusive_group()
     target.add_argument(
         "--target-time",

@@ -31,6 +31,7 @@ from pacing.plots.rides import (
     track_figure,
 )
 from pacing.plots.sweeps import sweep_figure
+from pacing.plots.team import team_figure
 from pacing.ride import clock
 
 __all__ = [
@@ -51,5 +52,6 @@ __all__ = [
     "simulation_figure",
     "splits_figure",
     "sweep_figure",
+    "team_figure",
     "track_figure",
 ]

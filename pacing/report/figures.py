@@ -13,6 +13,10 @@ from pacing.report._html import data_uri, escape
 __all__ = ["FIGURE_CAPTIONS", "figure_png", "figures_section", "report_figures"]
 
 FIGURE_CAPTIONS = {
+    "team": (
+        "Who leads where (bands), the team's speed, and each rider's power and W' balance; "
+        "a dotted line marks the pull-off."
+    ),
     "power_speed": (
         "Power and speed against race distance, bends shaded. Wheel speed (what a lap timer "
         "measures) rises through each bend while the centre of mass takes the shorter, "
@@ -53,10 +57,16 @@ def report_figures(analysis: Analysis, label: str) -> dict[str, bytes]:
     ``label`` names the prediction in the split comparison (``"optimum"`` or ``"model"``).
     """
     result = analysis.result
-    figures = {
-        "power_speed": figure_png(plots.power_speed_figure(result)),
-        "lean_w_prime": figure_png(plots.lean_w_prime_figure(result)),
-    }
+    if getattr(result, "turns", None):  # a team: each rider's W' in place of the leader's
+        figures = {
+            "team": figure_png(plots.team_figure(result)),
+            "power_speed": figure_png(plots.power_speed_figure(result)),
+        }
+    else:
+        figures = {
+            "power_speed": figure_png(plots.power_speed_figure(result)),
+            "lean_w_prime": figure_png(plots.lean_w_prime_figure(result)),
+        }
     if float(result.series["distance_m"][-1]) >= result.problem.velodrome.lap_length_m:
         figures["lap"] = figure_png(plots.lap_figure(result))
     if analysis.replay is not None:

@@ -19,6 +19,7 @@ from pacing.report.schedule import (
     schedule_rows,
     schedule_table,
 )
+from pacing.report.team import team_section
 from pacing.ride import Ride
 
 __all__ = ["CITATION", "REPORT_FILES", "Report", "build_report", "render_analysis", "render_report"]
@@ -94,6 +95,7 @@ def _body(
         "and the power to ride; the printable page for the line and the CSV are beside this "
         f"report: {REPORT_FILES['schedule']}, {REPORT_FILES['csv']}.</p>",
         schedule_table(schedule_rows(result, tolerance_s)),
+        team_section(result),
         sections.result_section(result),
         sections.inputs_section(problem),
     ]

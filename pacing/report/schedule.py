@@ -13,6 +13,7 @@ from pacing.ride import Ride, clock
 
 __all__ = [
     "SCHEDULE_COLUMNS",
+    "TEAM_COLUMN",
     "TOLERANCE_S",
     "describe",
     "lap_label",
@@ -38,7 +39,11 @@ SCHEDULE_COLUMNS = (
     "power_w_per_kg",
     "half_lap_speed_kmh",
 )
-"""Columns of the lap-schedule CSV: the line page's, with times to 1 ms."""
+"""Columns of the lap-schedule CSV: the line page's, with times to 1 ms (a team pursuit's
+schedule adds :data:`TEAM_COLUMN` after ``cumulative``)."""
+
+TEAM_COLUMN = "leader"
+"""The rider on the front at the mark, in a team pursuit's schedule."""
 
 TOLERANCE_S = 0.2
 """Default band around each cumulative target inside which a coach signals "on schedule" [s]."""
@@ -83,7 +88,9 @@ def schedule_rows(ride: Ride, tolerance_s: float = TOLERANCE_S) -> list[dict[str
         ``lap`` (0.5, 1, 1.5...), ``half_lap_s``, ``lap_s`` (NaN except at whole laps),
         ``cumulative_s``, ``mean_power_w`` and ``mean_speed_kmh`` (the half lap's means), and
         ``laps_to_go`` (to the finish), ``ahead_if_under_s`` and ``behind_if_over_s`` (the
-        band's edges) and ``power_w_per_kg`` (the mean power per kg of the rider).
+        band's edges) and ``power_w_per_kg`` (the mean power per kg of the rider). In a team
+        pursuit (a ride with ``turns``) the power is the leader's, per kg of the leader, and
+        ``leader`` names the rider on the front at the mark.
     """
     if not (isinstance(tolerance_s, int | float) and 0 <= tolerance_s <= 10):
         raise ValueError(f"schedule tolerance must be in [0, 10] s, got {tolerance_s!r}")
@@ -91,6 +98,8 @@ def schedule_rows(ride: Ride, tolerance_s: float = TOLERANCE_S) -> list[dict[str
     lap_length, finish = problem.velodrome.lap_length_m, _finish_m(ride)
     rows = []
     for i, row in enumerate(ride.lap_table(), start=1):
+        leader = _leader_at(ride, row["distance_m"])
+        mass = problem.rider.mass_kg if leader is None else leader.rider.mass_kg
         rows.append(
             {
                 "half_lap": i,
@@ -98,41 +107,68 @@ def schedule_rows(ride: Ride, tolerance_s: float = TOLERANCE_S) -> list[dict[str
                 "laps_to_go": (finish - row["distance_m"]) / lap_length,
                 "ahead_if_under_s": row["cumulative_s"] - tolerance_s,
                 "behind_if_over_s": row["cumulative_s"] + tolerance_s,
-                "power_w_per_kg": row["mean_power_w"] / problem.rider.mass_kg,
+                "power_w_per_kg": row["mean_power_w"] / mass,
+                **({} if leader is None else {TEAM_COLUMN: leader.name}),
             }
         )
     return rows
+
+
+def _leader_at(ride: Ride, distance_m: float):
+    """The team rider leading the half lap that ends at ``distance_m``; None if alone.
+
+    In a team pursuit (a ride with ``turns``) it is the leader of the turn the half lap
+    ends in, a :class:`pacing.team.TeamRider`.
+    """
+    turns = getattr(ride, "turns", None)
+    if not turns:
+        return None
+    turn = next((t for t in turns if distance_m <= t.to_m + 1e-6), turns[-1])
+    team = ride.problem.team
+    return team.riders[team.index(turn.rider)]
 
 
 def schedule_csv(ride: Ride, tolerance_s: float = TOLERANCE_S) -> str:
     """The lap schedule as CSV text (columns :data:`SCHEDULE_COLUMNS`, times to 1 ms)."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(SCHEDULE_COLUMNS)
-    for row in schedule_rows(ride, tolerance_s):
-        writer.writerow(
-            [
-                row["half_lap"],
-                f"{row['distance_m']:g}",
-                f"{row['lap']:g}",
-                f"{row['laps_to_go']:g}",
-                number(row["half_lap_s"], 3),
-                number(row["lap_s"], 3),
-                number(row["cumulative_s"], 3),
-                clock(row["cumulative_s"], 2),
-                number(row["ahead_if_under_s"], 3),
-                number(row["behind_if_over_s"], 3),
-                number(row["mean_power_w"], 0),
-                number(row["power_w_per_kg"], 2),
-                number(row["mean_speed_kmh"], 2),
-            ]
-        )
+    rows = schedule_rows(ride, tolerance_s)
+    team = bool(rows) and TEAM_COLUMN in rows[0]
+    columns = list(SCHEDULE_COLUMNS)
+    if team:
+        columns.insert(columns.index("cumulative") + 1, TEAM_COLUMN)
+    writer.writerow(columns)
+    for row in rows:
+        cells = [
+            row["half_lap"],
+            f"{row['distance_m']:g}",
+            f"{row['lap']:g}",
+            f"{row['laps_to_go']:g}",
+            number(row["half_lap_s"], 3),
+            number(row["lap_s"], 3),
+            number(row["cumulative_s"], 3),
+            clock(row["cumulative_s"], 2),
+            *([row[TEAM_COLUMN]] if team else []),
+            number(row["ahead_if_under_s"], 3),
+            number(row["behind_if_over_s"], 3),
+            number(row["mean_power_w"], 0),
+            number(row["power_w_per_kg"], 2),
+            number(row["mean_speed_kmh"], 2),
+        ]
+        writer.writerow(cells)
     return out.getvalue()
 
 
 def describe(problem: Problem) -> str:
     """One sentence on the race: distance, venue, rider, gear and air."""
     r, b, v = problem.rider, problem.bike, problem.velodrome
+    if problem.team is not None:
+        team = problem.team
+        return (
+            f"team pursuit, {problem.event.describe()} on {v.name} ({v.lap_length_m:g} m lap); "
+            f"{len(team.riders)} riders ({', '.join(team.names)}), the time on rider "
+            f"{team.finishers}; air {problem.environment.air_density:.3f} kg/m³"
+        )
     return (
         f"{problem.event.describe()} on {v.name} ({v.lap_length_m:g} m lap); "
         f"CdA {r.drag_area_m2:.3f} m², {problem.total_mass_kg:g} kg with the bike, "
@@ -143,9 +179,11 @@ def describe(problem: Problem) -> str:
 
 def schedule_table(rows: list[dict[str, float]]) -> str:
     """The schedule rows as an HTML table (whole laps in bold), units in their own case."""
+    team = bool(rows) and TEAM_COLUMN in rows[0]
     head = (
         "<tr><th>Lap</th><th>To go</th><th>Half lap (s)</th><th>Lap (s)</th>"
-        "<th>Cumulative</th><th>Band</th><th>Power (W)</th><th>W/kg</th></tr>"
+        f"<th>Cumulative</th>{'<th>Leader</th>' if team else ''}<th>Band</th><th>Power (W)</th>"
+        "<th>W/kg</th></tr>"
     )
     body = "".join(
         f'<tr class="{"lap" if math.isfinite(row["lap_s"]) else "half"}">'
@@ -154,7 +192,8 @@ def schedule_table(rows: list[dict[str, float]]) -> str:
         f'<td class="half">{number(row["half_lap_s"], 2)}</td>'
         f"<td>{number(row['lap_s'], 2)}</td>"
         f'<td class="cum">{clock(row["cumulative_s"], 2)}</td>'
-        f'<td class="band">{clock(row["ahead_if_under_s"], 2)}&ndash;'
+        + (f"<td>{escape(row[TEAM_COLUMN])}</td>" if team else "")
+        + f'<td class="band">{clock(row["ahead_if_under_s"], 2)}&ndash;'
         f"{clock(row['behind_if_over_s'], 2)}</td>"
         f"<td>{number(row['mean_power_w'], 0)}</td>"
         f"<td>{number(row['power_w_per_kg'], 1)}</td></tr>"

@@ -48,17 +48,28 @@ _PROCEDURE_FACTS = {"optimum": _solver_facts, "simulation": _simulation_facts}
 (a ride of another kind has none)."""
 
 
+def _lowest_w_prime(ride: Ride) -> tuple[str, str]:
+    """The lowest W' balance (of the lowest rider in a team, by name), as a table row."""
+    riders = getattr(ride, "riders", None)
+    if riders:  # a team: the leader's series switches rider at every change
+        rider = min(riders, key=lambda r: r.w_prime_min_j)
+        low, of, who = rider.w_prime_min_j, rider.w_prime_j, f" ({rider.name})"
+    else:
+        low = float(np.min(np.asarray(ride.series["w_prime_balance_j"])))
+        of, who = ride.problem.rider.w_prime_j, ""
+    low = 0.0 if abs(low) < 0.5 else low  # no "-0 J"
+    return "lowest W' balance", f"{low:,.0f} J of {of:,.0f} J{who}"
+
+
 def result_section(ride: Ride) -> str:
     """The "Result" section: event, finish, mean power, lowest W' and the procedure."""
     problem = ride.problem
     finish = ride.finish_time_s
-    low = float(np.min(np.asarray(ride.series["w_prime_balance_j"])))
-    low = 0.0 if abs(low) < 0.5 else low  # no "-0 J"
     facts = [
         ("event", problem.event.describe()),
         ("finish", f"{clock(finish)} ({finish:.3f} s)" if finish is not None else "not finished"),
         ("mean power", f"{ride.mean_power_w:.0f} W"),
-        ("lowest W' balance", f"{low:,.0f} J of {problem.rider.w_prime_j:,.0f} J"),
+        _lowest_w_prime(ride),
         *_PROCEDURE_FACTS.get(ride.kind, lambda _: [])(ride),
     ]
     return "<h2>Result</h2>" + key_value_table(facts)

@@ -1,0 +1,167 @@
+"""The team pursuit at the command line: the squad, the turn plan and each rider's W'.
+
+``pacing optimize`` and ``pacing simulate`` call these when the problem has a ``[team]``
+(:class:`pacing.team.Team`); the numbers come from a :class:`pacing.team_result.TeamPacing`
+(or a simulated team ride with the same ``turns`` and ``riders``).
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "add_turns_option",
+    "print_squad",
+    "print_team_finish",
+    "print_team_riders",
+    "print_turn_plan",
+    "run_optimize",
+]
+
+
+def add_turns_option(parser, what: str) -> None:
+    """``--turns PLAN.csv``: a coach's turn plan (:mod:`pacing.io.turns`)."""
+    parser.add_argument(
+        "--turns",
+        metavar="PLAN.csv",
+        help=f"a team pursuit's turn plan, one row per turn: rider,laps[,pull_off]"
+        f"[,lap_time_s] ({what})",
+    )
+
+
+def _plan(args, problem):
+    """The plan of ``--turns`` (and its lap times), or (None, None)."""
+    if getattr(args, "turns", None) is None:
+        return None, None
+    from pacing.io.turns import read_turn_plan
+
+    schedule = read_turn_plan(args.turns, problem)
+    return schedule.plan, schedule.lap_times_s
+
+
+def run_optimize(args, problem, method) -> int:
+    """``pacing optimize`` for a team: the best plan (or ``--turns``'s), printed and written."""
+    import dataclasses
+    import warnings
+
+    from pacing.cli._common import CommandError, print_problem_header
+    from pacing.team_optimization import TEAM_SETTINGS, optimize_team_plan
+
+    plan, _ = _plan(args, problem)
+    ipopt = TEAM_SETTINGS
+    if args.max_iterations is not None:
+        ipopt = dataclasses.replace(ipopt, max_iterations=args.max_iterations)
+    ipopt = dataclasses.replace(ipopt, verbose=args.verbose)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="solver did not converge")
+        result = optimize_team_plan(problem, plan, method, solver=ipopt)
+    print_problem_header(problem)
+    print_turn_plan(result)
+    print_team_riders(result)
+    print_team_finish(result)
+    _write(args, result)
+    if not result.success:
+        sol = result.solver
+        raise CommandError(
+            f"optimisation failed: IPOPT says {sol.status} after {sol.iterations} iterations"
+        )
+    return 0
+
+
+def _write(args, result) -> None:
+    """``--json`` (with its ``team`` block), ``--csv`` and ``--plot`` of a team's ride."""
+    from pacing.cli._common import figure_writer, write_outputs
+    from pacing.io.results import write_ride_csv, write_ride_json
+
+    write_outputs(
+        args,
+        json=lambda path: write_ride_json(path, result),
+        csv=lambda path: write_ride_csv(path, result),
+        plot=figure_writer("team_figure", result),
+    )
+
+
+def print_squad(problem) -> None:
+    """The squad: drafting, change cost, and one line per rider (mass, CdA, CP, W', gear)."""
+    team = problem.team
+    factors = " / ".join(f"{f:g}" for f in team.drafting.factors)
+    print(
+        f"  team of {len(team.riders)}, time on rider {team.finishers}'s front wheel; drag "
+        f"factors by position {factors}; {team.change_distance_m:g} m a change"
+    )
+    print(
+        f"  {'rider':<10}{'mass':>6}{'CdA':>7}{'CP':>6}{'W`':>7}{'peak':>7}{'gear':>8}"
+        .replace("W`", "W'")
+    )  # fmt: skip
+    for member in team.riders:
+        r, b = member.rider, member.bike
+        print(
+            f"  {member.name:<10}{r.mass_kg:6g}{r.drag_area_m2:7.3f}{r.cp_w:6g}"
+            f"{r.w_prime_j / 1000:6.1f}k{r.peak_power_w:7g}"
+            f"{f'{b.chainring_teeth}x{b.sprocket_teeth}':>8}"
+        )
+
+
+def _half_laps(result, turn) -> str:
+    """The half-lap times [s] that end within ``turn``, as a short list."""
+    rows = [r for r in result.lap_table() if turn.from_m < r["distance_m"] <= turn.to_m + 1e-6]
+    return " ".join(f"{r['half_lap_s']:.2f}" for r in rows) or "-"
+
+
+def print_turn_plan(result) -> None:
+    """Each turn: leader, from and to [laps], the half-lap times it rides, and the powers."""
+    lap = result.problem.velodrome.lap_length_m
+    print()
+    print(
+        f"  {'turn':>4}  {'leader':<8}{'from':>6}{'to':>7}{'clock':>9}  {'lead':>5}  "
+        f"{'followers':<27}  half-lap times"
+    )
+    print(f"  {'':>4}  {'':<8}{'[lap]':>6}{'[lap]':>7}{'[s]':>9}  {'[W]':>5}  {'[W]':<27}  [s]")
+    for k, turn in enumerate(result.turns, 1):
+        followers = ", ".join(f"{n} {p:.0f}" for n, p in turn.follower_power_w.items())
+        print(
+            f"  {k:4d}  {turn.rider:<8}{turn.from_m / lap:6.2f}{turn.to_m / lap:7.2f}"
+            f"{turn.to_s:9.2f}  {turn.lead_power_w:5.0f}  {followers:<27}  "
+            f"{_half_laps(result, turn)}"
+        )
+
+
+def print_team_riders(result) -> None:
+    """Each rider's W': lowest, at the finish (or the pull-off), and where it ran out."""
+    print()
+    print(f"  {'rider':<10}{'W` left':>9}{'lowest':>9}  ran out        finishes".replace("`", "'"))
+    for r in result.riders:
+        out = "-" if r.empty_at_m is None else f"at {r.empty_at_m:.0f} m"
+        role = "yes" if r.finishes else f"pulled off at {r.pulled_off_at_m:.0f} m"
+        left = float(r.w_prime_balance_j[-1])
+        print(f"  {r.name:<10}{left:8.0f}J{r.w_prime_min_j:8.0f}J  {out:<13}  {role}")
+
+
+def print_team_finish(result) -> None:
+    """The finish on the timed rider's front wheel, the mean power of the front, the solver."""
+    from pacing.ride import clock
+
+    print()
+    summary = result.summary()
+    finish = result.finish_time_s
+    text = f"{clock(finish)} ({finish:.3f} s)" if math.isfinite(finish) else "not reached"
+    print(
+        f"  finish {text} on {result.finish_rider}'s front wheel; mean speed "
+        f"{summary['mean_speed_kmh']:.2f} km/h, first km {_first_km(result):.2f} s"
+    )
+    sol = getattr(result, "solver", None)
+    if sol is not None:
+        print(
+            f"  solver: {sol.status}, {sol.iterations} iterations, build {sol.build_s:.2f} s, "
+            f"solve {sol.solve_s:.2f} s"
+        )
+    for note in result.warnings:
+        print(f"  warning: {note}")
+
+
+def _first_km(result) -> float:
+    """Time at 1,000 m [s] (the first kilometre, slower than the rest after the start)."""
+    import numpy as np
+
+    s = result.series
+    return float(np.interp(1000.0, s["distance_m"], s["time_s"]))

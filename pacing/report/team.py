@@ -1,0 +1,58 @@
+"""The report's team-pursuit section: the turn plan and each rider's W', as HTML tables."""
+
+from __future__ import annotations
+
+from pacing.report._html import escape, number
+
+__all__ = ["team_section"]
+
+
+def _turn_rows(ride) -> str:
+    lap = ride.problem.velodrome.lap_length_m
+    return "".join(
+        f"<tr><td>{k}</td><td>{escape(t.rider)}</td><td>{number(t.from_m / lap, 2)}</td>"
+        f"<td>{number(t.to_m / lap, 2)}</td><td>{number(t.to_s, 2)}</td>"
+        f"<td>{number(t.lead_power_w, 0)}</td>"
+        f"<td>{escape(', '.join(f'{n} {p:.0f}' for n, p in t.follower_power_w.items()))}</td>"
+        "</tr>"
+        for k, t in enumerate(ride.turns, 1)
+    )
+
+
+def _rider_rows(ride) -> str:
+    rows = []
+    for r in ride.riders:
+        out = "&ndash;" if r.empty_at_m is None else f"at {r.empty_at_m:.0f} m"
+        role = "finishes" if r.finishes else f"pulls off at {r.pulled_off_at_m:.0f} m"
+        rows.append(
+            f"<tr><td>{escape(r.name)}</td><td>{number(r.w_prime_j, 0)}</td>"
+            f"<td>{number(float(r.w_prime_balance_j[-1]), 0)}</td>"
+            f"<td>{number(r.w_prime_min_j, 0)}</td><td>{out}</td><td>{role}</td></tr>"
+        )
+    return "".join(rows)
+
+
+def team_section(ride) -> str:
+    """The "Team" section of a team pursuit's ride (empty for a single rider's).
+
+    The turn plan (leader, from and to in laps, the clock at the change, the leader's and
+    each follower's mean power) and each rider's W': their own, what is left at the finish
+    (or the pull-off), the lowest, where it ran out and whether they finish.
+    """
+    if not getattr(ride, "turns", None):
+        return ""
+    turns = (
+        "<table><thead><tr><th>Turn</th><th>Leader</th><th>From (lap)</th><th>To (lap)</th>"
+        "<th>Clock at the change (s)</th><th>Lead (W)</th><th>Followers (W)</th></tr>"
+        f"</thead><tbody>{_turn_rows(ride)}</tbody></table>"
+    )
+    riders = (
+        "<table><thead><tr><th>Rider</th><th>W' (J)</th><th>Left (J)</th><th>Lowest (J)</th>"
+        "<th>Ran out</th><th></th></tr>"
+        f"</thead><tbody>{_rider_rows(ride)}</tbody></table>"
+    )
+    return (
+        f"<h2>Team</h2><p>The time is taken on {escape(ride.finish_rider)}'s front wheel. "
+        "Each turn ends at a bend exit, where the leader swings up the banking and rejoins "
+        f"at the back.</p>{turns}{riders}"
+    )
