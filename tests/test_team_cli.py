@@ -1,0 +1,128 @@
+"""A team pursuit at the command line: the turn plan printed, its JSON, plots and errors."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import pytest
+
+from pacing.cli import main
+
+PLAN = """# A's first turn of 1.5 laps, one-lap turns, D pulls off after a 1.5-lap turn
+rider,laps,pull_off
+A,1.5,
+B,1,
+C,1,
+D,1,
+A,1,
+B,1,
+C,1,
+D,1,
+A,1,
+B,1,
+C,1,
+D,1.5,yes
+A,1,
+B,1,
+C,1,
+"""
+"""15 turns over 16 laps; after D's pull-off A, B and C rotate, so the line of the last turn
+is C, A, B and the time is taken on B's front wheel."""
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def one_error_line(err):
+    return err.startswith("pacing: error: ") and err.count("\n") == 1
+
+
+@pytest.fixture(scope="module")
+def plan_run(tmp_path_factory):
+    """``pacing optimize --problem team-pursuit --turns PLAN.csv`` with every output."""
+    folder = tmp_path_factory.mktemp("team")
+    (folder / "plan.csv").write_text(PLAN)
+    paths = {k: folder / f"out.{k}" for k in ("json", "csv", "png")}
+    argv = ["optimize", "--problem", "team-pursuit", "--turns", str(folder / "plan.csv")]
+    argv += ["--json", str(paths["json"]), "--csv", str(paths["csv"])]
+    argv += ["--plot", str(paths["png"])]
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(argv)
+    return status, out.getvalue(), err.getvalue(), paths
+
+
+def test_turn_plan_is_printed(plan_run):
+    status, out, err, _ = plan_run
+    assert status == 0, err
+    lines = out.splitlines()
+    turns = [line.split() for line in lines if line[:6].strip().isdigit() and "W" not in line]
+    table = [row for row in turns if len(row) > 5 and row[1] in "ABCD"]
+    assert [row[1] for row in table] == list("ABCDABCDABCDABC")
+    assert table[0][2:4] == ["0.00", "1.42"]  # from the line to the bend exit at 1.42 laps
+    assert table[-1][3] == "16.00"
+    assert "on B's front wheel" in out
+    assert "pulled off at" in out
+
+
+def test_json_has_the_team_block(plan_run):
+    _, _, _, paths = plan_run
+    doc = json.loads(paths["json"].read_text())
+    team = doc["team"]
+    assert [r["name"] for r in team["riders"]] == list("ABCD")
+    assert [r["finishes"] for r in team["riders"]] == [True, True, True, False]
+    for rider in team["riders"]:
+        assert {"name", "w_prime_min_j", "finishes"} <= set(rider)
+    assert [t["rider"] for t in team["turns"]] == list("ABCDABCDABCDABC")
+    ends = [t["to_m"] for t in team["turns"]]
+    assert ends == sorted(ends) and ends[-1] == pytest.approx(4000.0)
+    assert all(t["lead_power_w"] > 0 for t in team["turns"])
+    starts = [t["from_m"] for t in team["turns"][1:]]
+    assert starts == pytest.approx(ends[:-1])
+    assert doc["finish_time_s"] == pytest.approx(team["turns"][-1]["to_s"])
+    assert team["plan"]["pull_off"] == 11
+
+
+def test_plot_and_csv_are_written(plan_run):
+    _, _, _, paths = plan_run
+    assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert paths["csv"].read_text().count("\n") > 100
+
+
+def test_turns_need_a_team(capsys, tmp_path):
+    (tmp_path / "plan.csv").write_text(PLAN)
+    status, _, err = run(capsys, "optimize", "--turns", str(tmp_path / "plan.csv"))
+    assert status == 2 and one_error_line(err), err
+    assert "--turns is for a team pursuit; problem 'default' has no [team]" in err
+
+
+def test_a_target_is_refused_for_a_team(capsys):
+    status, _, err = run(capsys, "optimize", "--problem", "team-pursuit", "--target-time", "4:00")
+    assert status == 2 and one_error_line(err), err
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("rider,laps\nA,8\nE,8\n", "turn 2: no team rider named 'E'"),
+        ("rider,laps\nA,eight\n", "line 2: laps must be a number > 0, got 'eight'"),
+        ("who,laps\nA,16\n", "line 1: the header must name the columns rider and laps"),
+    ],
+)
+def test_bad_plans_are_one_line(capsys, tmp_path, text, message):
+    path = tmp_path / "plan.csv"
+    path.write_text(text)
+    status, _, err = run(capsys, "optimize", "--problem", "team-pursuit", "--turns", str(path))
+    assert status == 2 and one_error_line(err), err
+    assert message in err and str(path) in err
+
+
+def test_missing_plan_file(capsys, tmp_path):
+    path = tmp_path / "nope.csv"
+    status, _, err = run(capsys, "optimize", "--problem", "team-pursuit", "--turns", str(path))
+    assert status == 2 and one_error_line(err) and "no such file" in err, err
