@@ -147,7 +147,7 @@ class TeamOptimizer:
         plan: TurnPlan,
         problem: Problem | None = None,
         *,
-        warm_start: bool = True,
+        warm_start: bool = False,
         start: TeamPacing | None = None,
     ) -> TeamPacing:
         """The fastest ride of ``plan`` (for ``problem``, default the one built for).
@@ -160,10 +160,12 @@ class TeamOptimizer:
             The squad and race (the optimiser's by default; see :meth:`check_compatible`).
         warm_start : bool
             Start from the previous solution (or ``start``) with its multipliers and
-            :data:`pacing.optimization.WARM_START_OPTIONS`; False starts from that point
-            with IPOPT's usual start, or from the statement's guess if there is none.
+            :data:`pacing.optimization.WARM_START_OPTIONS`. By default every solve starts
+            from the statement's guess: measured on the built-in squad, that took 42
+            iterations where a warm start from a neighbouring plan's optimum took 80-100
+            (with or without its multipliers; benchmarks/README.md).
         start : TeamPacing, optional
-            A solution to start from instead of the previous one.
+            A solution to start from (its point, and with ``warm_start`` its multipliers).
         """
         problem = self.template if problem is None else check_problem("solve", problem)
         self.check_compatible(problem)
@@ -171,7 +173,7 @@ class TeamOptimizer:
         tr, pvec = self.transcription, statement.parameters
         lbx, ubx = tr.bounds(statement)
         args = {"p": pvec, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
-        previous = start.raw if start is not None else self._previous
+        previous = start.raw if start is not None else self._previous if warm_start else None
         solver = self.solver
         if previous is None:
             args["x0"] = np.clip(tr.initial_guess(statement), lbx, ubx)
@@ -227,7 +229,7 @@ def optimize_team_plan(
     """
     check_problem("optimize_team_plan", problem)
     optimizer = TeamOptimizer(problem, method, solver=solver)
-    return optimizer.solve(plan or default_plan(problem), warm_start=False)
+    return optimizer.solve(plan or default_plan(problem))
 
 
 def with_drafting(problem: Problem, factors) -> Problem:

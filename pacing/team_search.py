@@ -12,7 +12,7 @@ of the re-solved gain (measured: 0.916 s estimated against 0.927 s, -0.857 s aga
 
 1. moves changes: from the plan, every change one segment earlier or later is ranked by its
    first-order gain; the best gain of every change with a gain at all is applied at once and
-   the plan re-solved warm; if it is not faster, the single best move alone; it stops when
+   the plan re-solved; if it is not faster, the single best move alone; it stops when
    neither is faster;
 2. moves the pull-off one turn earlier and later (re-solved, as the first order misleads
    there) and goes back to 1 while that helps;
@@ -89,11 +89,15 @@ class _Search:
         self.tried: list[tuple[TurnPlan, float]] = []
         self.best: TeamPacing | None = None
 
-    def solve(self, plan: TurnPlan, start: TeamPacing | None = None) -> TeamPacing | None:
-        """Solve ``plan`` (warm from ``start``); keep it if it is the fastest so far."""
+    def solve(self, plan: TurnPlan) -> TeamPacing | None:
+        """Solve ``plan``; return its ride if it is the fastest so far (then kept), else None.
+
+        Every solve starts from the statement's guess, which took fewer iterations than a
+        warm start from the last plan (:meth:`TeamOptimizer.solve`).
+        """
         if len(self.tried) >= self.budget or any(plan == p for p, _ in self.tried):
             return None
-        ride = self.optimizer.solve(plan, start=start or self.best)
+        ride = self.optimizer.solve(plan)
         self.tried.append((plan, ride.finish_time_s if ride.success else math.nan))
         if ride.success and (self.best is None or ride.finish_time_s < self.best.finish_time_s):
             self.best = ride
@@ -115,9 +119,9 @@ class _Search:
             for _, j, step, _ in gains:
                 chosen.setdefault(j, step)
             combined = _combined(best.plan, chosen)
-            if combined is not None and self.solve(combined, best) is not None:
+            if combined is not None and self.solve(combined) is not None:
                 continue
-            if self.solve(gains[0][3], best) is None:
+            if self.solve(gains[0][3]) is None:
                 return
 
     def pull_off(self) -> bool:
@@ -129,7 +133,7 @@ class _Search:
         for k in (plan.pull_off - 1, plan.pull_off + 1):
             if 0 <= k < len(plan.turns) - 1:
                 moved = TurnPlan(plan.order, plan.turns, k)
-                found |= self.solve(moved, self.best) is not None
+                found |= self.solve(moved) is not None
         return found
 
 
@@ -195,7 +199,7 @@ def optimize_team(
         search.turns()
     start = search.best
     for other in _orders(optimizer, start, orders):
-        search.solve(other, start)
+        search.solve(other)
     if search.best is not start:
         search.turns()
     return TeamSearch(
