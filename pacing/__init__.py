@@ -57,6 +57,22 @@ _EXPORTS = {
     "calibrate": "pacing.calibration",
     "CalibrationResult": "pacing.calibration",
     "design_precision": "pacing.calibration_design",
+    # the team pursuit
+    "Team": "pacing.team",
+    "TeamRider": "pacing.team",
+    "Drafting": "pacing.team",
+    "TurnPlan": "pacing.team",
+    "TeamOptimizer": "pacing.team_optimization",
+    "optimize_team_plan": "pacing.team_optimization",
+    "TeamPacing": "pacing.team_result",
+    "optimize_team": "pacing.team_search",
+    "TeamSearch": "pacing.team_search",
+    "simulate_team": "pacing.team_simulation",
+    "plan_from_schedule": "pacing.team_simulation",
+    "replay_optimum": "pacing.team_simulation",
+    "TeamSimulation": "pacing.team_simulation",
+    "team_sensitivities": "pacing.team_sensitivity",
+    "TeamSensitivity": "pacing.team_sensitivity",
 }
 
 __all__ = [
@@ -64,6 +80,7 @@ __all__ = [
     "Collocation",
     "Comparison",
     "CriticalPowerFit",
+    "Drafting",
     "GenericProfile",
     "IpoptSettings",
     "Lap",
@@ -77,6 +94,14 @@ __all__ = [
     "Split",
     "TargetOutOfReach",
     "TargetPlan",
+    "Team",
+    "TeamOptimizer",
+    "TeamPacing",
+    "TeamRider",
+    "TeamSearch",
+    "TeamSensitivity",
+    "TeamSimulation",
+    "TurnPlan",
     "__version__",
     "calibrate",
     "compare",
@@ -84,11 +109,17 @@ __all__ = [
     "design_precision",
     "load_problem",
     "optimize",
+    "optimize_team",
+    "optimize_team_plan",
     "plan_for_target",
+    "plan_from_schedule",
     "read_power_file",
+    "replay_optimum",
     "sensitivities",
     "simulate",
+    "simulate_team",
     "sweep",
+    "team_sensitivities",
     "with_value",
 ]
 
@@ -109,6 +140,17 @@ if TYPE_CHECKING:
     from pacing.simulation import SimulationResult
     from pacing.sweeps import sweep
     from pacing.targets import TargetOutOfReach, TargetPlan, plan_for_target
+    from pacing.team import Drafting, Team, TeamRider, TurnPlan
+    from pacing.team_optimization import TeamOptimizer, optimize_team_plan
+    from pacing.team_result import TeamPacing
+    from pacing.team_search import TeamSearch, optimize_team
+    from pacing.team_sensitivity import TeamSensitivity, team_sensitivities
+    from pacing.team_simulation import (
+        TeamSimulation,
+        plan_from_schedule,
+        replay_optimum,
+        simulate_team,
+    )
 
 
 def __getattr__(name: str) -> Any:

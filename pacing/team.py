@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pacing._arguments import check_type
 from pacing.problem import Bike, Rider, _check_range
 
 __all__ = [
@@ -77,7 +78,8 @@ class TeamRider:
     bike: Bike = field(default_factory=Bike)
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name.strip():
+        check_type("TeamRider", "name", self.name, str, "a rider's name (a string)")
+        if not self.name.strip():
             raise ValueError(f"team.rider.name must be a non-empty string, got {self.name!r}")
         for part, cls in (("rider", Rider), ("bike", Bike)):
             value = getattr(self, part)
@@ -99,6 +101,13 @@ class Drafting:
     """Where the factors came from."""
 
     def __post_init__(self):
+        check_type(
+            "Drafting",
+            "factors",
+            self.factors,
+            (tuple, list),
+            "a list of drag-area factors by position",
+        )
         if isinstance(self.factors, list):
             object.__setattr__(self, "factors", tuple(self.factors))
         if not isinstance(self.factors, tuple) or not 1 <= len(self.factors) <= TEAM_SIZE[1]:
@@ -129,6 +138,7 @@ class Team:
     Olympic rule, the time on the third rider), or all riders of a smaller squad."""
 
     def __post_init__(self):
+        check_type("Team", "riders", self.riders, (tuple, list), "a tuple of pacing.team.TeamRider")
         if isinstance(self.riders, list):
             object.__setattr__(self, "riders", tuple(self.riders))
         low, high = TEAM_SIZE
@@ -215,6 +225,7 @@ class TurnPlan:
     def __post_init__(self):
         for name in ("order", "turns"):
             value = getattr(self, name)
+            check_type("TurnPlan", name, value, (tuple, list), "a tuple of whole numbers")
             if isinstance(value, list):
                 object.__setattr__(self, name, tuple(value))
         order, turns = self.order, self.turns

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pacing._arguments import check_type
 from pacing.team_ocp import TeamLayout, team_layout
 from pacing.team_result import TeamPacing
 
@@ -75,6 +76,13 @@ def team_sensitivities(ride: TeamPacing) -> tuple[TeamSensitivity, ...]:
     RuntimeError
         If the solve did not converge (its multipliers then mean nothing).
     """
+    check_type(
+        "team_sensitivities",
+        "ride",
+        ride,
+        TeamPacing,
+        "a pacing.TeamPacing (from pacing.optimize_team or TeamOptimizer.solve)",
+    )
     if not ride.success:
         raise RuntimeError(f"the team optimum did not converge ({ride.solver.status})")
     layout = team_layout(ride.problem)

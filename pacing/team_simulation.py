@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pacing._arguments import check_type
 from pacing.model import PARAMETER_NAMES, build_model
 from pacing.ocp import W_SCALE
 from pacing.optimum import _crossed_splits, _quantities
@@ -79,6 +80,7 @@ def plan_from_schedule(
     pull_off : str, optional
         The rider who pulls off (after their last turn); None if nobody does.
     """
+    check_problem("plan_from_schedule", problem)
     team, layout = problem.team, team_layout(problem)
     if len(leaders) != len(ends_m) or not leaders:
         raise ValueError("plan_from_schedule: give one end distance per turn's leader")
@@ -251,6 +253,7 @@ def simulate_team(
         balance, negative where the plan asks more than a rider has.
     """
     check_problem("simulate_team", problem)
+    check_type("simulate_team", "plan", plan, TurnPlan, "a pacing.TurnPlan")
     layout = team_layout(problem)
     plan.check(problem.team, layout.segments)
     pvec = layout.vector(problem, plan)
@@ -308,6 +311,13 @@ def _simulation(problem, layout, plan, pvec, samples) -> TeamSimulation:
 
 def replay_optimum(ride: TeamPacing, dt: float = DT_S) -> TeamSimulation:
     """The optimum's leader power ridden forward in time (it finishes within 0.05 s of it)."""
+    check_type(
+        "replay_optimum",
+        "ride",
+        ride,
+        TeamPacing,
+        "a pacing.TeamPacing (from pacing.optimize_team or TeamOptimizer.solve)",
+    )
     s = ride.series
     return simulate_team(
         ride.problem, ride.plan, leader_power=(s["distance_m"], s["power_w"]), dt=dt

@@ -96,6 +96,10 @@ RECORDS = {
     "Split",
     "TargetOutOfReach",
     "TargetPlan",
+    "TeamPacing",
+    "TeamSearch",
+    "TeamSensitivity",
+    "TeamSimulation",
 }
 """Result records the package builds (a user reads them, never constructs them)."""
 
@@ -132,6 +136,24 @@ FIRST_ARGUMENT = {
     "GenericProfile": (pacing.GenericProfile, "profile.time_s must be a list of numbers [s]"),
     "PowerProfile": (lambda bad: pacing.PowerProfile(bad, [300.0, 300.0]),
                      "PowerProfile.time_s must be an array of numbers [s]"),
+    # the team pursuit
+    "Team": (pacing.Team, "Team: riders must be a tuple of pacing.team.TeamRider"),
+    "TeamRider": (pacing.TeamRider, "TeamRider: name must be a rider's name (a string)"),
+    "Drafting": (pacing.Drafting, "Drafting: factors must be a list of drag-area factors"),
+    "TurnPlan": (lambda bad: pacing.TurnPlan(bad, (33,)), "TurnPlan: order must be a tuple"),
+    "TeamOptimizer": (pacing.TeamOptimizer, "TeamOptimizer: problem must be a "
+                      "pacing.problem.Problem"),
+    "optimize_team_plan": (pacing.optimize_team_plan, "optimize_team_plan: problem must be a "
+                           "pacing.problem.Problem"),
+    "optimize_team": (pacing.optimize_team, "optimize_team: problem must be a "
+                      "pacing.problem.Problem"),
+    "simulate_team": (lambda bad: pacing.simulate_team(bad, pacing.TurnPlan((0, 1), (3,))),
+                      "simulate_team: problem must be a pacing.problem.Problem"),
+    "plan_from_schedule": (lambda bad: pacing.plan_from_schedule(bad, ["A"], [4000.0]),
+                           "plan_from_schedule: problem must be a pacing.problem.Problem"),
+    "replay_optimum": (pacing.replay_optimum, "replay_optimum: ride must be a pacing.TeamPacing"),
+    "team_sensitivities": (pacing.team_sensitivities, "team_sensitivities: ride must be a "
+                           "pacing.TeamPacing"),
 }  # fmt: skip
 """Each exported callable, called with only its first argument wrong, and its message."""
 
@@ -140,6 +162,7 @@ VALID_FIRST = {
     "read_power_file": ("default",),
     "Collocation": (5,),
     "IpoptSettings": (5, 2.5),
+    "TeamRider": ("default",),
 }
 """First arguments of the right type (None is the default problem, a str a file name, a
 number a setting out of range)."""

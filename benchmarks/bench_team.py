@@ -1,0 +1,72 @@
+"""Time to the optimal team pursuit plan (run by hand).
+
+    python benchmarks/bench_team.py
+
+Prints a Markdown table for benchmarks/README.md: building the team NLP (expanded and not),
+one solve of a given plan (order, turns, pull-off), the full search over turns, pull-off and
+orders (:func:`pacing.team_search.optimize_team`), the replay of the optimum, and the
+optimum's figures against published ones. The machine's load average is printed beside them
+(other jobs slow every figure).
+"""
+
+import os
+import platform
+
+import casadi as ca
+from _timing import once  # benchmarks/_timing.py
+
+import pacing
+from pacing.optimization import IpoptSettings
+from pacing.team_optimization import TeamOptimizer, default_plan
+from pacing.team_search import optimize_team
+from pacing.team_simulation import replay_optimum
+
+
+def row(name, value):
+    print(f"| {name} | {value} |")
+
+
+def main():
+    problem = pacing.load_problem("team-pursuit")
+    plan = default_plan(problem)
+    print(f"Python {platform.python_version()}, CasADi {ca.__version__}, {os.cpu_count()} cores")
+    print(f"load average before: {os.getloadavg()[0]:.2f}\n")
+    print("| measurement | value |\n|---|---|")
+    for expand in (False, True):
+        build, optimizer = once(
+            lambda e=expand: TeamOptimizer(problem, solver=IpoptSettings(expand=e))
+        )
+        solve, ride = once(lambda o=optimizer: o.solve(plan))
+        label = "expanded (default)" if expand else "unexpanded"
+        row(f"build, {label}", f"{build:.2f} s")
+        row(
+            f"one plan (the default plan), {label}",
+            f"{solve:.2f} s, {ride.solver.iterations} iterations, {ride.finish_time_s:.3f} s",
+        )
+    wall, search = once(lambda: optimize_team(problem, optimizer=optimizer))
+    best = search.best
+    row(
+        "full search (turns, pull-off, 3 other orders), built NLP reused",
+        f"{wall:.1f} s, {search.solves} solves, {best.finish_time_s:.3f} s",
+    )
+    row("full search including the build", f"{wall + optimizer.build_s:.1f} s")
+    replay_s, replay = once(lambda: replay_optimum(best))
+    row(
+        "replay of the optimum (RK4, dt 0.02 s)",
+        f"{replay_s:.2f} s, finish {replay.finish_time_s - best.finish_time_s:+.4f} s",
+    )
+    splits = {s.distance_m: s.time_s for s in best.splits}
+    row("best plan", f"order {best.plan.order}, turns {best.plan.turns}, pull-off "
+        f"after turn {best.plan.pull_off}")  # fmt: skip
+    off = next(r for r in best.riders if not r.finishes)
+    row("pull-off", f"{off.name} at {off.pulled_off_at_m:.0f} m")
+    row("first km / mean km", f"{splits[1000.0]:.2f} s / {best.finish_time_s / 4:.2f} s")
+    row(
+        "W' left (min) per rider",
+        ", ".join(f"{r.name} {r.w_prime_min_j:.0f} J" for r in best.riders),
+    )
+    print(f"\nload average after: {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""The team pursuit's plan search, forward simulation and sensitivities."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import pacing
+from pacing.collocation import Collocation
+from pacing.optimization import IpoptSettings
+from pacing.team import Team, TurnPlan
+from pacing.team_optimization import TeamOptimizer, default_plan, with_drafting
+from pacing.team_search import change_moves, first_order_gain, optimize_team
+from pacing.team_sensitivity import team_sensitivities
+from pacing.team_simulation import plan_from_schedule, replay_optimum, simulate_team
+
+FAST = IpoptSettings()
+MESH = Collocation(intervals=16)
+
+
+@pytest.fixture(scope="module")
+def short():
+    problem = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
+    optimizer = TeamOptimizer(problem, MESH, solver=FAST)
+    return problem, optimizer, optimizer.solve(default_plan(problem))
+
+
+def test_replay_of_the_optimum_finishes_within_five_hundredths(short):
+    _, _, ride = short
+    replay = replay_optimum(ride)
+    assert replay.finished
+    assert replay.finish_time_s == pytest.approx(ride.finish_time_s, abs=0.05)
+    for ridden, planned in zip(replay.riders, ride.riders, strict=True):
+        assert ridden.w_prime_min_j == pytest.approx(planned.w_prime_min_j, abs=300)
+
+
+def test_a_coach_schedule_is_checked_against_each_rider_w_prime(short):
+    problem, _, ride = short
+    plan = plan_from_schedule(
+        problem,
+        ["A", "B", "C", "D", "A", "B", "C", "A"],
+        [355.6, 605.6, 855.6, 1105.6, 1355.6, 1605.6, 1855.6, 2000.0],
+        pull_off="D",
+    )
+    assert plan == TurnPlan((0, 1, 2, 3), (3, 2, 2, 2, 2, 2, 2, 2), pull_off=3)
+    easy = simulate_team(problem, plan, speed_kmh=50.0)
+    assert easy.finished and all(r.w_prime_min_j > 0 for r in easy.riders)
+    # faster than the optimum's half laps all the way: someone runs out of W'
+    splits = np.diff([0.0, *(s.time_s for s in ride.splits)])
+    hard = simulate_team(problem, plan, half_lap_times_s=0.97 * splits)
+    assert min(r.w_prime_min_j for r in hard.riders) < 0
+    assert any(r.empty_at_m is not None for r in hard.riders)
+
+
+def test_schedule_that_breaks_the_rotation_is_refused(short):
+    problem, _, _ = short
+    with pytest.raises(ValueError, match="do not follow the rotation"):
+        plan_from_schedule(problem, ["A", "B", "A"], [355.6, 605.6, 2000.0])
+    with pytest.raises(ValueError, match="exactly one of"):
+        simulate_team(problem, default_plan(problem))
+
+
+def test_sensitivities_match_re_solved_differences(short):
+    problem, optimizer, ride = short
+    rows = {(r.who, r.parameter): r for r in team_sensitivities(ride)}
+    a = problem.team.riders[0]
+    faster = dataclasses.replace(a, rider=dataclasses.replace(a.rider, cda_m2=0.198))
+    changed = dataclasses.replace(
+        problem, team=dataclasses.replace(problem.team, riders=(faster, *problem.team.riders[1:]))
+    )
+    moved = optimizer.solve(ride.plan, changed).finish_time_s - ride.finish_time_s
+    assert moved == pytest.approx(rows[("A", "cda_m2")].dT_dp * -0.002, rel=0.05)
+    factors = list(problem.team.drafting.factors)
+    factors[2] = factors[3] = 0.594  # positions 3 and 4 together
+    drafted = optimizer.solve(ride.plan, with_drafting(problem, tuple(factors)))
+    predicted = 0.01 * (rows[("drafting", "factor2")].dT_dp + rows[("drafting", "factor3")].dT_dp)
+    assert drafted.finish_time_s - ride.finish_time_s == pytest.approx(predicted, rel=0.05)
+
+
+def test_first_order_gain_of_moving_a_change_is_close(short):
+    _, optimizer, ride = short
+    _, _, plan = change_moves(ride.plan)[1]
+    estimate = first_order_gain(optimizer, ride, plan)
+    actual = optimizer.solve(plan).finish_time_s - ride.finish_time_s
+    assert estimate == pytest.approx(actual, rel=0.2, abs=0.02)
+    optimizer.solve(ride.plan)  # leave the module's optimiser as it was
+
+
+def test_a_stronger_rider_leads_longer():
+    base = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
+    member = base.team.riders[1]
+    strong = dataclasses.replace(
+        member, name="S", rider=dataclasses.replace(member.rider, cp_w=460.0, w_prime_j=32000.0)
+    )
+    others = tuple(dataclasses.replace(member, name=n) for n in "XYZ")
+    problem = dataclasses.replace(base, team=Team((strong, *others)))
+    search = optimize_team(problem, MESH, solver=FAST, orders=0, max_solves=12)
+    best = search.best
+    led = {n: 0.0 for n in problem.team.names}
+    for turn in best.turns:
+        led[turn.rider] += turn.to_m - turn.from_m
+    assert led["S"] > max(led[n] for n in "XYZ")
+    assert best.finish_time_s <= search.tried[0][1]
+    # every finisher ends near W' = 0 (Pugh et al. 2022: 104 % used in races)
+    assert all(r.w_prime_min_j < 0.03 * r.w_prime_j for r in best.riders)
