@@ -30,7 +30,14 @@ from pacing.ride import jsonable, laps_from_splits, slip_check
 from pacing.team import TurnPlan
 from pacing.team_ocp import SEGMENT_SHIFT_M, TeamLayout, team_quantities
 
-__all__ = ["EMPTY_FRACTION", "TeamPacing", "TeamRiderResult", "TeamTurn", "team_pacing"]
+__all__ = [
+    "EMPTY_FRACTION",
+    "TeamPacing",
+    "TeamRiderResult",
+    "TeamTurn",
+    "team_document",
+    "team_pacing",
+]
 
 EMPTY_FRACTION = 0.01
 """A rider's W' has run out where less than this share of their W' is left."""
@@ -103,51 +110,56 @@ class TeamPacing(OptimalPacing):
         return {r.name: r.w_prime_min_j for r in self.riders}
 
     def team_dict(self) -> dict[str, Any]:
-        """The team's part of :meth:`to_dict`: each rider and each turn, JSON-ready.
-
-        ``riders``: ``name``, ``w_prime_j``, ``w_prime_min_j``, ``w_prime_final_j``,
-        ``empty_at_m``, ``finishes``, ``pulled_off_at_m``; ``turns``: ``rider``, ``from_m``,
-        ``to_m``, ``from_s``, ``to_s``, ``lead_power_w``, ``follower_power_w`` (by name);
-        and the plan (``order`` by name, ``turns`` in segments, ``pull_off``) and
-        ``finish_rider``.
-        """
-        names = self.problem.team.names
-        riders = [
-            {
-                "name": r.name,
-                "w_prime_j": r.w_prime_j,
-                "w_prime_min_j": r.w_prime_min_j,
-                "w_prime_final_j": float(r.w_prime_balance_j[-1]),
-                "empty_at_m": r.empty_at_m,
-                "finishes": r.finishes,
-                "pulled_off_at_m": r.pulled_off_at_m,
-            }
-            for r in self.riders
-        ]
-        turns = [
-            {
-                "rider": t.rider,
-                "from_m": t.from_m,
-                "to_m": t.to_m,
-                "from_s": t.from_s,
-                "to_s": t.to_s,
-                "lead_power_w": t.lead_power_w,
-                "follower_power_w": dict(t.follower_power_w),
-            }
-            for t in self.turns
-        ]
-        plan = {
-            "order": [names[i] for i in self.plan.order],
-            "turns": list(self.plan.turns),
-            "pull_off": self.plan.pull_off,
-        }
-        return jsonable(
-            {"riders": riders, "turns": turns, "plan": plan, "finish_rider": self.finish_rider}
-        )
+        """The team's part of :meth:`to_dict` (:func:`team_document`)."""
+        return team_document(self)
 
     def to_dict(self) -> dict[str, Any]:
         """:meth:`OptimalPacing.to_dict` with a ``team`` block (:meth:`team_dict`)."""
         return {**super().to_dict(), "team": self.team_dict()}
+
+
+def team_document(ride) -> dict[str, Any]:
+    """A team ride's ``team`` block of its JSON: each rider and each turn, JSON-ready.
+
+    ``riders``: ``name``, ``w_prime_j``, ``w_prime_min_j``, ``w_prime_final_j``,
+    ``empty_at_m``, ``finishes``, ``pulled_off_at_m``; ``turns``: ``rider``, ``from_m``,
+    ``to_m``, ``from_s``, ``to_s``, ``lead_power_w``, ``follower_power_w`` (by name);
+    and the plan (``order`` by name, ``turns`` in segments, ``pull_off``) and
+    ``finish_rider``.
+    """
+    names = ride.problem.team.names
+    riders = [
+        {
+            "name": r.name,
+            "w_prime_j": r.w_prime_j,
+            "w_prime_min_j": r.w_prime_min_j,
+            "w_prime_final_j": float(r.w_prime_balance_j[-1]),
+            "empty_at_m": r.empty_at_m,
+            "finishes": r.finishes,
+            "pulled_off_at_m": r.pulled_off_at_m,
+        }
+        for r in ride.riders
+    ]
+    turns = [
+        {
+            "rider": t.rider,
+            "from_m": t.from_m,
+            "to_m": t.to_m,
+            "from_s": t.from_s,
+            "to_s": t.to_s,
+            "lead_power_w": t.lead_power_w,
+            "follower_power_w": dict(t.follower_power_w),
+        }
+        for t in ride.turns
+    ]
+    plan = {
+        "order": [names[i] for i in ride.plan.order],
+        "turns": list(ride.plan.turns),
+        "pull_off": ride.plan.pull_off,
+    }
+    return jsonable(
+        {"riders": riders, "turns": turns, "plan": plan, "finish_rider": ride.finish_rider}
+    )
 
 
 def _segment_of(layout: TeamLayout, distance: np.ndarray) -> np.ndarray:

@@ -33,7 +33,14 @@ from pacing.problem import Problem, check_problem
 from pacing.ride import Ride, laps_from_splits
 from pacing.team import TurnPlan
 from pacing.team_ocp import _track_function, team_layout, team_quantities
-from pacing.team_result import TeamPacing, TeamRiderResult, TeamTurn, _rider_results, _turns
+from pacing.team_result import (
+    TeamPacing,
+    TeamRiderResult,
+    TeamTurn,
+    _rider_results,
+    _turns,
+    team_document,
+)
 
 __all__ = ["TAU_S", "TeamSimulation", "plan_from_schedule", "replay_optimum", "simulate_team"]
 
@@ -57,6 +64,10 @@ class TeamSimulation(Ride):
     finish_rider: str
     leader: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
     kind = "simulation"
+
+    def to_dict(self) -> dict:
+        """:meth:`pacing.ride.Ride.to_dict` with the ``team`` block (``team_document``)."""
+        return {**super().to_dict(), "team": team_document(self)}
 
 
 def plan_from_schedule(

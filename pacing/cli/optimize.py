@@ -18,7 +18,7 @@ from pacing.cli._common import (
     print_problem_header,
     write_outputs,
 )
-from pacing.cli.team import add_turns_option
+from pacing.cli.team import add_order_option, add_turns_option
 
 INTERVALS = (16, 20000)
 """Range of ``--intervals``: :class:`pacing.collocation.Collocation`'s ``intervals``."""
@@ -56,12 +56,15 @@ def run(args) -> int:
 
 def _check_turns(args, problem) -> None:
     """Bad input (exit 2): ``--turns`` without a team, or a target for a team."""
-    if args.turns is not None and problem.team is None:
-        raise CommandError(
-            f"--turns is for a team pursuit; problem {problem.name!r} has no [team] table "
-            "(try --problem team-pursuit)",
-            EXIT_BAD_INPUT,
-        )
+    for given, flag in ((args.turns, "--turns"), (args.order, "--order")):
+        if given is not None and problem.team is None:
+            raise CommandError(
+                f"{flag} is for a team pursuit; problem {problem.name!r} has no [team] table "
+                "(try --problem team-pursuit)",
+                EXIT_BAD_INPUT,
+            )
+    if args.turns is not None and args.order is not None:
+        raise CommandError("--turns gives the order already; leave out --order", EXIT_BAD_INPUT)
     if problem.team is not None and (args.target_time or args.target_distance):
         raise CommandError(
             "--target-time and --target-distance are for a single rider; a team pursuit's "
@@ -307,6 +310,7 @@ def register(sub) -> None:
         plot="draw power, speed, lean and W' balance",
     )
     add_turns_option(p, "ride this plan instead of searching for the fastest")
+    add_order_option(p)
     target = p.add_mutually_exclusive_group()
     target.add_argument(
         "--target-time",

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 
 from pacing.cli._common import (
+    EXIT_BAD_INPUT,
     CommandError,
     add_output_options,
     add_power_options,
@@ -18,6 +19,7 @@ from pacing.cli._common import (
     unfinished_ride,
     write_outputs,
 )
+from pacing.cli.team import add_order_option, add_turns_option
 
 
 def run(args: argparse.Namespace) -> int:
@@ -27,6 +29,16 @@ def run(args: argparse.Namespace) -> int:
     from pacing.sensitivity import optimum_sensitivities
 
     problem = load_problem(args.problem, args.overrides)
+    if problem.team is not None:
+        from pacing.cli.team import run_sensitivity
+
+        return run_sensitivity(args, problem)
+    if args.turns is not None or args.order is not None:
+        raise CommandError(
+            f"--turns and --order are for a team pursuit; problem {problem.name!r} has no "
+            "[team] table (try --problem team-pursuit)",
+            EXIT_BAD_INPUT,
+        )
     if args.power:
         report = _replay_sensitivities(problem, args)
     else:
@@ -77,6 +89,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_power_options(
         p, "power file (FIT, SRM or CSV) to replay; default: the optimum, re-paced for each change"
     )
+    add_turns_option(p, "a team pursuit: the sensitivities at this plan, not the best one")
+    add_order_option(p)
     add_output_options(
         p,
         json="write the ranked sensitivities as JSON",

@@ -7,6 +7,8 @@ import math
 import warnings
 
 from pacing.cli._common import (
+    EXIT_BAD_INPUT,
+    CommandError,
     add_output_options,
     add_power_options,
     add_problem_options,
@@ -17,6 +19,7 @@ from pacing.cli._common import (
     unfinished_ride,
     write_outputs,
 )
+from pacing.cli.team import add_speed_option, add_turns_option
 
 DT_RANGE_S = (0.001, 1.0)
 """Time steps ``--dt`` accepts [s]: below 1 ms a 4 km ride takes minutes and gigabytes."""
@@ -43,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
     from pacing.measurement import compare_measured
 
     problem = load_problem(args.problem, args.overrides)
+    if problem.team is not None or args.turns is not None or args.speed is not None:
+        return _run_team(args, problem)
     power = read_power(args) if args.power else None
     result = _replay(args, problem, power)
     measured = None if power is None or args.paper else compare_measured(result, power)
@@ -57,6 +62,25 @@ def run(args: argparse.Namespace) -> int:
     if not result.finished:
         raise unfinished_ride(result, "use --continue-generic to ride on with the generic profile")
     return 0
+
+
+def _run_team(args, problem) -> int:
+    """A team's plan (``--turns``); bad input without a team or without a plan."""
+    from pacing.cli.team import run_simulate
+
+    if problem.team is None:
+        flag = "--turns" if args.turns is not None else "--speed"
+        raise CommandError(
+            f"{flag} is for a team pursuit; problem {problem.name!r} has no [team] table "
+            "(try --problem team-pursuit)",
+            EXIT_BAD_INPUT,
+        )
+    if args.turns is None:
+        raise CommandError(
+            f"problem {problem.name!r} is a team pursuit: give its plan with --turns PLAN.csv",
+            EXIT_BAD_INPUT,
+        )
+    return run_simulate(args, problem)
 
 
 def _replay(args, problem, power):
@@ -206,6 +230,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="S",
         help="time step [s], 0.001 to 1 (default 0.05, RK4 or the paper's explicit steps)",
     )
+    add_turns_option(p, "a team pursuit: ride this plan and check every rider's W'")
+    add_speed_option(p)
     add_output_options(
         p,
         json="write the result as JSON",

@@ -7,15 +7,23 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import warnings
 
 __all__ = [
+    "add_order_option",
+    "add_speed_option",
     "add_turns_option",
     "print_squad",
     "print_team_finish",
     "print_team_riders",
+    "print_team_sensitivities",
     "print_turn_plan",
     "run_optimize",
+    "run_sensitivity",
+    "run_simulate",
+    "team_sensitivity_rows",
 ]
 
 
@@ -39,26 +47,68 @@ def _plan(args, problem):
     return schedule.plan, schedule.lap_times_s
 
 
-def run_optimize(args, problem, method) -> int:
-    """``pacing optimize`` for a team: the best plan (or ``--turns``'s), printed and written."""
-    import dataclasses
-    import warnings
+def add_order_option(parser) -> None:
+    """``--order A,B,C,D``: search the turns for one starting order only."""
+    parser.add_argument(
+        "--order",
+        metavar="NAMES",
+        help="a team pursuit's starting line, leader first (comma-separated rider names): "
+        "search its turns and pull-off only, not the other orders",
+    )
 
-    from pacing.cli._common import CommandError, print_problem_header
-    from pacing.team_optimization import TEAM_SETTINGS, optimize_team_plan
+
+def _order(args, problem) -> tuple[int, ...] | None:
+    """The rider indices of ``--order`` (bad input unless it names every rider once)."""
+    if getattr(args, "order", None) is None:
+        return None
+    names = [n.strip() for n in args.order.split(",")]
+    team = problem.team.names
+    if sorted(names) != sorted(team):
+        raise ValueError(
+            f"--order must name each rider of the team once ({', '.join(team)}), got {args.order!r}"
+        )
+    return tuple(team.index(n) for n in names)
+
+
+def _solve(args, problem, method, ipopt):
+    """The ride of ``--turns``'s plan, or the search's best (of ``--order`` alone, if given)."""
+    from pacing.team_optimization import default_plan, optimize_team_plan
+    from pacing.team_search import optimize_team
 
     plan, _ = _plan(args, problem)
+    if plan is not None:
+        return optimize_team_plan(problem, plan, method, solver=ipopt), None
+    order = _order(args, problem)
+    start = default_plan(problem)
+    if order is not None:
+        start = dataclasses.replace(start, order=order)
+    search = optimize_team(
+        problem, method, solver=ipopt, plan=start, **({"orders": 0} if order else {})
+    )
+    return search.best, search
+
+
+def run_optimize(args, problem, method) -> int:
+    """``pacing optimize`` for a team: the best plan (or ``--turns``'s), printed and written."""
+    from pacing.cli._common import CommandError, print_problem_header
+    from pacing.team_optimization import TEAM_SETTINGS
+
     ipopt = TEAM_SETTINGS
     if args.max_iterations is not None:
         ipopt = dataclasses.replace(ipopt, max_iterations=args.max_iterations)
     ipopt = dataclasses.replace(ipopt, verbose=args.verbose)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="solver did not converge")
-        result = optimize_team_plan(problem, plan, method, solver=ipopt)
+        result, search = _solve(args, problem, method, ipopt)
     print_problem_header(problem)
     print_turn_plan(result)
     print_team_riders(result)
     print_team_finish(result)
+    if search is not None:
+        print(
+            f"  search: {search.solves} plans solved in {search.wall_s:.1f} s "
+            f"(build {search.build_s:.1f} s)"
+        )
     _write(args, result)
     if not result.success:
         sol = result.solver
@@ -66,6 +116,149 @@ def run_optimize(args, problem, method) -> int:
             f"optimisation failed: IPOPT says {sol.status} after {sol.iterations} iterations"
         )
     return 0
+
+
+def _half_lap_times(problem, plan, lap_times_s) -> list[float]:
+    """Each half lap's target [s]: half the lap time of the turn its mark falls in."""
+    import numpy as np
+
+    from pacing.team_schedule import plan_laps
+
+    ends = np.array([to for _, _, to in plan_laps(problem, plan)])
+    count = math.ceil(2 * problem.event.distance_m / problem.velodrome.lap_length_m - 1e-9)
+    marks = 0.5 * np.arange(1, count + 1)
+    turn = np.minimum(np.searchsorted(ends, marks - 1e-9), len(ends) - 1)
+    return [lap_times_s[k] / 2 for k in turn]
+
+
+def _target(args, problem, plan, lap_times_s) -> dict:
+    """``simulate_team``'s target: the plan's lap times, or ``--speed``; bad input if both."""
+    speed = getattr(args, "speed", None)
+    if lap_times_s is not None and speed is not None:
+        raise ValueError(f"{args.turns} gives lap_time_s already; leave out --speed")
+    if lap_times_s is not None:
+        return {"half_lap_times_s": _half_lap_times(problem, plan, lap_times_s)}
+    if speed is None:
+        raise ValueError(
+            f"{args.turns}: a plan to simulate needs a target: a lap_time_s column, or --speed"
+        )
+    return {"speed_kmh": speed}
+
+
+def run_simulate(args, problem) -> int:
+    """``pacing simulate --turns``: ride a coach's plan, each rider's power and W' checked."""
+    from pacing.cli._common import print_problem_header, unfinished_ride
+    from pacing.team_simulation import simulate_team
+
+    if args.power or args.paper:
+        raise ValueError("--turns simulates a team's plan; leave out --power and --paper")
+    plan, lap_times = _plan(args, problem)
+    result = simulate_team(problem, plan, **_target(args, problem, plan, lap_times))
+    print_problem_header(problem)
+    if result.turns:
+        print_turn_plan(result)
+    print_team_riders(result)
+    if result.finished:
+        print_team_finish(result)
+    for r in result.riders:
+        if r.w_prime_min_j < 0:
+            print(
+                f"  warning: the plan asks more than {r.name} has: W' falls to "
+                f"{r.w_prime_min_j:,.0f} J (empty from {r.empty_at_m:,.0f} m)"
+            )
+    _write(args, result)
+    if not result.finished:
+        raise unfinished_ride(result, "the riders' limits held the team back")
+    return 0
+
+
+LABELS = {
+    "cda_m2": ("drag area CdA", "m^2"),
+    "cp_w": ("critical power CP", "W"),
+    "w_prime_j": ("W'", "J"),
+    "mass_kg": ("rider mass", "kg"),
+    "change_distance_m": ("extra path a change", "m"),
+}
+"""How each team sensitivity's parameter reads in the table, with its unit."""
+
+
+def _label(row) -> tuple[str, str]:
+    if row.parameter.startswith("factor"):
+        return f"drag factor, position {int(row.parameter[6:]) + 1}", "-"
+    return LABELS[row.parameter]
+
+
+def _shown(value: float) -> str:
+    """A value for the table: thousands with separators, small ones to four digits."""
+    return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.4g}"
+
+
+def print_team_sensitivities(rows) -> None:
+    """The team's sensitivities, largest effect first: who, what, value, per unit, effect."""
+    print(f"  {'':>3} {'who':<9}{'parameter':<28}{'value':>10}{'per unit':>14}{'step':>9}"
+          f"{'effect':>9}")  # fmt: skip
+    ranked = sorted(rows, key=lambda r: -abs(r.seconds))
+    for k, row in enumerate(ranked, 1):
+        label, unit = _label(row)
+        print(
+            f"  {k:3d} {row.who:<9}{label:<28}{_shown(row.value):>10}{row.dT_dp:+11.4g} s/"
+            f"{unit:<3}{'+' + _shown(row.step):>9}{row.seconds:+8.3f}s"
+        )
+
+
+def team_sensitivity_rows(rows) -> list[dict]:
+    """The sensitivities as JSON-ready rows, largest effect first."""
+    ranked = sorted(rows, key=lambda r: -abs(r.seconds))
+    return [
+        {
+            "who": r.who,
+            "parameter": r.parameter,
+            "value": r.value,
+            "dT_dp": r.dT_dp,
+            "step": r.step,
+            "seconds": r.seconds,
+        }
+        for r in ranked
+    ]
+
+
+def run_sensitivity(args, problem) -> int:
+    """``pacing sensitivity`` for a team: seconds per change at the best (or given) plan."""
+    from pacing.cli._common import CommandError, figure_writer, write_outputs
+    from pacing.io.results import write_json
+    from pacing.team_optimization import TEAM_SETTINGS
+    from pacing.team_sensitivity import team_sensitivities
+
+    if args.power:
+        raise ValueError("a team pursuit's sensitivities are of its optimum; leave out --power")
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="solver did not converge")
+        result, _ = _solve(args, problem, None, TEAM_SETTINGS)
+    try:
+        rows = team_sensitivities(result)
+    except RuntimeError as exc:  # IPOPT did not converge
+        raise CommandError(str(exc)) from None
+    print(f"Problem {problem.name}: team pursuit, {problem.event.describe()}")
+    print(f"  at the plan of the optimum, finish {result.finish_time_s:.3f} s; first order:")
+    print_team_sensitivities(rows)
+    write_outputs(
+        args,
+        json=lambda path: write_json(path, {"sensitivities": team_sensitivity_rows(rows)}),
+        plot=figure_writer("team_sensitivity_figure", rows),
+    )
+    return 0
+
+
+def add_speed_option(parser) -> None:
+    """``--speed KMH``: a team plan's steady target speed (``pacing simulate --turns``)."""
+    from pacing.cli._common import positive_number
+
+    parser.add_argument(
+        "--speed",
+        type=positive_number("km/h"),
+        metavar="KMH",
+        help="with --turns and no lap_time_s column: the team's steady target speed [km/h]",
+    )
 
 
 def _write(args, result) -> None:
@@ -142,12 +335,11 @@ def print_team_finish(result) -> None:
     from pacing.ride import clock
 
     print()
-    summary = result.summary()
     finish = result.finish_time_s
-    text = f"{clock(finish)} ({finish:.3f} s)" if math.isfinite(finish) else "not reached"
+    speed = 3.6 * result.problem.event.distance_m / finish
     print(
-        f"  finish {text} on {result.finish_rider}'s front wheel; mean speed "
-        f"{summary['mean_speed_kmh']:.2f} km/h, first km {_first_km(result):.2f} s"
+        f"  finish {clock(finish)} ({finish:.3f} s) on {result.finish_rider}'s front wheel; "
+        f"mean speed {speed:.2f} km/h, first km {_first_km(result):.2f} s"
     )
     sol = getattr(result, "solver", None)
     if sol is not None:
