@@ -39,6 +39,9 @@ class Method(enum.StrEnum):
     """The same power profile replayed: AD through the forward simulation."""
     OPTIMUM = "optimum"
     """The rider re-paces for every change: envelope theorem on the optimiser's NLP."""
+    TEAM = "team optimum"
+    """A team pursuit's riders re-pace for every change, their turn plan kept: envelope
+    theorem on the team's NLP (:func:`pacing.team_sensitivity.team_sensitivity_report`)."""
 
 
 @dataclass(frozen=True)
@@ -155,6 +158,10 @@ _METHOD_TEXT = {
     Method.OPTIMUM: (
         "the rider re-paces for every change;",
         "envelope theorem: dT*/dp = -lam_p, the multipliers of the optimiser's NLP",
+    ),
+    Method.TEAM: (
+        "the riders re-pace for every change, their turn plan kept;",
+        "envelope theorem: dT*/dp = -lam_p, the multipliers of the team's NLP",
     ),
 }
 

@@ -10,15 +10,17 @@ where some rider rides in position j, so its derivative is the sum over those en
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from pacing._arguments import check_type
+from pacing.sensitivity_report import Method, Sensitivity, SensitivityReport
 from pacing.team_ocp import TeamLayout, team_layout
 from pacing.team_result import TeamPacing
 
-__all__ = ["STEPS", "TeamSensitivity", "team_sensitivities"]
+__all__ = ["STEPS", "TeamSensitivity", "team_sensitivities", "team_sensitivity_report"]
 
 STEPS = {"cda_m2": 0.01, "cp_w": 10.0, "w_prime_j": 1000.0, "mass_kg": 1.0}
 """The change each row reports its seconds for (0.01 m^2 of CdA, 10 W, 1 kJ, 1 kg)."""
@@ -103,3 +105,41 @@ def team_sensitivities(ride: TeamPacing) -> tuple[TeamSensitivity, ...]:
         TeamSensitivity("team", "change_distance_m", float(pvec[c]), float(gradient[c]), 1.0)
     )
     return tuple(rows)
+
+
+UNITS = {"cda_m2": "m^2", "cp_w": "W", "w_prime_j": "J", "mass_kg": "kg"}
+"""Unit of each rider row's parameter."""
+LABELS = {"cda_m2": "drag area CdA", "cp_w": "critical power CP", "w_prime_j": "W'"}
+"""What a reader calls each rider row's parameter (mass: ``rider mass``)."""
+
+
+def _row(t: TeamSensitivity) -> Sensitivity:
+    """One :class:`TeamSensitivity` as a row of a :class:`SensitivityReport`."""
+    if t.who == "drafting":
+        position = int(t.parameter.removeprefix("factor")) + 1
+        label, unit, name = f"drag factor of position {position}", "-", t.parameter
+    elif t.who == "team":
+        label, unit, name = "extra path of a change", "m", t.parameter
+    else:
+        what = LABELS.get(t.parameter, "rider mass")
+        label, unit, name = f"{t.who}'s {what}", UNITS[t.parameter], f"{t.who}.{t.parameter}"
+    return Sensitivity(name, label, unit, t.value, t.dT_dp, t.step, unit, t.seconds)
+
+
+def team_sensitivity_report(ride: TeamPacing) -> SensitivityReport:
+    """:func:`team_sensitivities` as a :class:`pacing.sensitivity_report.SensitivityReport`.
+
+    Its rows are named ``<rider>.cda_m2``, ``<rider>.cp_w``, ``<rider>.w_prime_j`` and
+    ``<rider>.mass_kg``, ``factor<j>`` (position ``j + 1``) and ``change_distance_m``, so the
+    one table, JSON and figure of ``pacing sensitivity`` serve the team too. ``wall_s`` is
+    the time to read the multipliers; ``baseline_wall_s`` the solve's.
+    """
+    started = time.perf_counter()
+    rows = tuple(_row(t) for t in team_sensitivities(ride))
+    return SensitivityReport(
+        rows=rows,
+        finish_time_s=ride.finish_time_s,
+        method=Method.TEAM,
+        wall_s=time.perf_counter() - started,
+        baseline_wall_s=ride.solver.solve_s,
+    )

@@ -18,12 +18,10 @@ __all__ = [
     "print_squad",
     "print_team_finish",
     "print_team_riders",
-    "print_team_sensitivities",
     "print_turn_plan",
     "run_optimize",
     "run_sensitivity",
     "run_simulate",
-    "team_sensitivity_rows",
 ]
 
 
@@ -172,62 +170,12 @@ def run_simulate(args, problem) -> int:
     return 0
 
 
-LABELS = {
-    "cda_m2": ("drag area CdA", "m^2"),
-    "cp_w": ("critical power CP", "W"),
-    "w_prime_j": ("W'", "J"),
-    "mass_kg": ("rider mass", "kg"),
-    "change_distance_m": ("extra path a change", "m"),
-}
-"""How each team sensitivity's parameter reads in the table, with its unit."""
-
-
-def _label(row) -> tuple[str, str]:
-    if row.parameter.startswith("factor"):
-        return f"drag factor, position {int(row.parameter[6:]) + 1}", "-"
-    return LABELS[row.parameter]
-
-
-def _shown(value: float) -> str:
-    """A value for the table: thousands with separators, small ones to four digits."""
-    return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.4g}"
-
-
-def print_team_sensitivities(rows) -> None:
-    """The team's sensitivities, largest effect first: who, what, value, per unit, effect."""
-    print(f"  {'':>3} {'who':<9}{'parameter':<28}{'value':>10}{'per unit':>14}{'step':>9}"
-          f"{'effect':>9}")  # fmt: skip
-    ranked = sorted(rows, key=lambda r: -abs(r.seconds))
-    for k, row in enumerate(ranked, 1):
-        label, unit = _label(row)
-        print(
-            f"  {k:3d} {row.who:<9}{label:<28}{_shown(row.value):>10}{row.dT_dp:+11.4g} s/"
-            f"{unit:<3}{'+' + _shown(row.step):>9}{row.seconds:+8.3f}s"
-        )
-
-
-def team_sensitivity_rows(rows) -> list[dict]:
-    """The sensitivities as JSON-ready rows, largest effect first."""
-    ranked = sorted(rows, key=lambda r: -abs(r.seconds))
-    return [
-        {
-            "who": r.who,
-            "parameter": r.parameter,
-            "value": r.value,
-            "dT_dp": r.dT_dp,
-            "step": r.step,
-            "seconds": r.seconds,
-        }
-        for r in ranked
-    ]
-
-
 def run_sensitivity(args, problem) -> int:
     """``pacing sensitivity`` for a team: seconds per change at the best (or given) plan."""
     from pacing.cli._common import CommandError, figure_writer, write_outputs
     from pacing.io.results import write_json
     from pacing.team_optimization import TEAM_SETTINGS
-    from pacing.team_sensitivity import team_sensitivities
+    from pacing.team_sensitivity import team_sensitivity_report
 
     if args.power:
         raise ValueError("a team pursuit's sensitivities are of its optimum; leave out --power")
@@ -235,16 +183,15 @@ def run_sensitivity(args, problem) -> int:
         warnings.filterwarnings("ignore", message="solver did not converge")
         result, _ = _solve(args, problem, None, TEAM_SETTINGS)
     try:
-        rows = team_sensitivities(result)
+        report = team_sensitivity_report(result).sorted()
     except RuntimeError as exc:  # IPOPT did not converge
         raise CommandError(str(exc)) from None
     print(f"Problem {problem.name}: team pursuit, {problem.event.describe()}")
-    print(f"  at the plan of the optimum, finish {result.finish_time_s:.3f} s; first order:")
-    print_team_sensitivities(rows)
+    print(report.table())
     write_outputs(
         args,
-        json=lambda path: write_json(path, {"sensitivities": team_sensitivity_rows(rows)}),
-        plot=figure_writer("team_sensitivity_figure", rows),
+        json=lambda path: write_json(path, report.to_dict()),
+        plot=figure_writer("sensitivity_figure", report),
     )
     return 0
 

@@ -31,7 +31,7 @@ from pacing.plots.rides import (
     track_figure,
 )
 from pacing.plots.sweeps import sweep_figure
-from pacing.plots.team import team_figure, team_sensitivity_figure
+from pacing.plots.team import team_figure
 from pacing.ride import clock
 
 __all__ = [
@@ -53,6 +53,5 @@ __all__ = [
     "splits_figure",
     "sweep_figure",
     "team_figure",
-    "team_sensitivity_figure",
     "track_figure",
 ]

@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 
 from pacing.plots._base import KMH, distance_axis, drawable, ride_title
 
-__all__ = ["team_figure", "team_sensitivity_figure"]
+__all__ = ["team_figure"]
 
 
 def _colours(names) -> dict[str, str]:
@@ -60,23 +60,4 @@ def team_figure(ride) -> Figure:
         distance_axis(ax, ride.problem, end)
     axes[0].set_title(ride_title(ride, "who leads, speed, each rider's power and W' balance"))
     axes[-1].set_xlabel("race distance [m] (wheel path)")
-    return fig
-
-
-def team_sensitivity_figure(rows) -> Figure:
-    """Seconds per step of each rider's CdA, CP, W' and mass, and of the draft, ranked.
-
-    ``rows`` are :class:`pacing.team_sensitivity.TeamSensitivity` (``pacing sensitivity
-    --problem team-pursuit --plot``); red costs time, blue saves it.
-    """
-    ranked = sorted(rows, key=lambda r: abs(r.seconds))
-    fig = Figure(figsize=(9, 0.32 * len(ranked) + 1.5), layout="constrained")
-    ax = fig.subplots()
-    seconds = [r.seconds for r in ranked]
-    labels = [f"{r.who}: {r.parameter} {r.step:+g}" for r in ranked]
-    ax.barh(labels, seconds, color=["C3" if x > 0 else "C0" for x in seconds])
-    ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_xlabel("finish time change for the step shown [s] (first order, the plan kept)")
-    ax.set_title("Team pursuit: which change is worth most")
-    ax.grid(alpha=0.3, axis="x")
     return fig
