@@ -246,6 +246,25 @@ def _replay_sensitivities(problem, power, result, continue_with_generic) -> tupl
     return simulation_sensitivities(problem, power), []
 
 
+def _team(problem: Problem, power: Any, sensitivity: bool, method, plan) -> tuple:
+    """A team pursuit's best plan (or ``plan``), its replay and (if asked) its sensitivities."""
+    if power is not None:
+        raise ValueError(
+            f"problem {problem.name!r} is a team pursuit: its report is of a turn plan's "
+            "optimum, not of a power file"
+        )
+    from pacing.team_optimization import optimize_team_plan
+    from pacing.team_search import optimize_team
+    from pacing.team_sensitivity import team_sensitivity_report
+    from pacing.team_simulation import replay_optimum as replay_team
+
+    if plan is None:
+        result = optimize_team(problem, method).best
+    else:
+        result = optimize_team_plan(problem, plan, method)
+    return result, replay_team(result), team_sensitivity_report(result) if sensitivity else None
+
+
 def analyse(
     problem: Problem,
     *,
@@ -254,12 +273,14 @@ def analyse(
     sensitivity: bool = False,
     method: Collocation | None = None,
     continue_with_generic: bool = False,
+    turns: Any = None,
 ) -> Analysis:
     """Compute what a report needs.
 
     Without ``power``, the optimum (:class:`pacing.optimization.PacingOptimizer`) and its replay
     through the simulator as a check; with ``power`` (a power profile), the replay of that
-    profile.
+    profile. For a team pursuit (``problem.team``), the best plan
+    (:func:`pacing.team_search.optimize_team`) and its replay.
 
     Parameters
     ----------
@@ -276,9 +297,13 @@ def analyse(
         Discretisation for the optimum.
     continue_with_generic : bool
         With ``power``: ride on with the generic profile if the profile ends early.
+    turns : pacing.team.TurnPlan, optional
+        A team pursuit's plan to report (default: the best the search finds).
     """
     ranking, notes, replay = None, [], None
-    if power is None:
+    if problem.team is not None:
+        result, replay, ranking = _team(problem, power, sensitivity, method, turns)
+    elif power is None:
         from pacing.optimization import PacingOptimizer
 
         optimizer = PacingOptimizer(problem, method)

@@ -56,7 +56,7 @@ from pacing.calibration_session import (
     wheel_splits,
 )
 from pacing.integrate import check_dt
-from pacing.problem import Problem, check_problem, with_value
+from pacing.problem import Problem, check_problem, check_single_rider, with_value
 from pacing.profile import PowerProfile
 from pacing.ride import jsonable
 
@@ -362,6 +362,7 @@ def _check(problem, power, splits, speed_channel, clock_offset_s, fit, dt, max_i
            power_noise) -> None:  # fmt: skip
     where = "calibrate"
     check_problem(where, problem)
+    check_single_rider(where, problem, "one rider's problem per session")
     check_type(where, "power", power, PowerProfile, "a pacing.PowerProfile")
     check_type(where, "splits", splits, ActualSplits, "pacing.analysis.ActualSplits or None",
                optional=True)  # fmt: skip

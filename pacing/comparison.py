@@ -25,7 +25,7 @@ from typing import Any
 
 from pacing._arguments import check_type
 from pacing.optimization import Collocation, OptimalPacing, PacingOptimizer
-from pacing.problem import SECTIONS, Problem, check_problem, with_value
+from pacing.problem import SECTIONS, Problem, check_problem, check_single_rider, with_value
 from pacing.ride import jsonable
 
 __all__ = [
@@ -195,6 +195,8 @@ def _check_compare_arguments(base, other, method, base_label, other_label, optim
     """TypeError naming :func:`compare` and the argument of the wrong type."""
     check_problem("compare", base, "base")
     check_problem("compare", other, "other")
+    check_single_rider("compare", base)
+    check_single_rider("compare", other)
     check_type("compare", "method", method, Collocation, "a pacing.Collocation or None",
                optional=True)  # fmt: skip
     for name, label in (("base_label", base_label), ("other_label", other_label)):

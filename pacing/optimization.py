@@ -27,7 +27,7 @@ from pacing.collocation import Collocation, Transcription, check_integer, check_
 from pacing.events import statement_for
 from pacing.ocp import W_SCALE, OptimalControlProblem, StatementBuilder
 from pacing.optimum import DENSE_POINTS, SERIES_KEYS, OptimalPacing, SolverStats, optimal_pacing
-from pacing.problem import Problem, check_problem
+from pacing.problem import Problem, check_problem, check_single_rider
 
 __all__ = [
     "DENSE_POINTS",
@@ -216,6 +216,7 @@ class PacingOptimizer:
             follows the velodrome's regions.
         """
         _check_problem(problem, "PacingOptimizer")
+        check_single_rider("PacingOptimizer", problem, "pacing.optimize_team")
         _check_type(method, Collocation, "method", "PacingOptimizer")
         _check_type(solver, IpoptSettings, "solver", "PacingOptimizer")
         statement = statement_for(problem) if statement is None else statement

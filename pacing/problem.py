@@ -406,6 +406,22 @@ def check_problem(
     return problem
 
 
+def check_single_rider(where: str, problem: Problem, instead: str = "") -> Problem:
+    """``problem`` unless it is a team pursuit (``problem.team`` set): then a ValueError.
+
+    The one-line message names ``where`` and, if given, what serves a team ``instead``
+    (``"pacing.optimize_team"``). For the verbs of one rider, which would otherwise ride the
+    problem's reference rider alone.
+    """
+    if problem.team is None:
+        return problem
+    hint = f"; use {instead}" if instead else ", which it does not handle"
+    raise ValueError(
+        f"{where}: problem {problem.name!r} is a team pursuit ({len(problem.team.riders)} "
+        f"riders, [team]){hint}"
+    )
+
+
 def with_value(problem: Problem, key: str, value: object) -> Problem:
     """``problem`` with one ``section.key`` replaced, checked by the section's dataclass.
 

@@ -65,7 +65,7 @@ from pacing.integrate import (
 )
 from pacing.model import PARAMETER_NAMES, parameter_vector
 from pacing.optimization import Collocation, PacingOptimizer
-from pacing.problem import Problem, check_problem
+from pacing.problem import Problem, check_problem, check_single_rider
 from pacing.profile import PowerProfile, power_source
 from pacing.ride import UnfinishedRide
 from pacing.sensitivity_report import Method, SensitivityReport, rows_from_gradient
@@ -312,6 +312,7 @@ def simulation_sensitivities(
     """
     where = "simulation_sensitivities"
     check_problem(where, problem)
+    check_single_rider(where, problem, "pacing.team_sensitivity_report of a team optimum")
     power_at = power_source(problem, power, continue_with_generic, where=where).power_at
     result = simulate(problem, power, dt=dt, continue_with_generic=continue_with_generic)
     if not result.finished:
@@ -371,6 +372,7 @@ def optimum_sensitivities(
         If IPOPT does not converge (its multipliers then mean nothing).
     """
     check_problem("optimum_sensitivities", problem)
+    check_single_rider("optimum_sensitivities", problem, "pacing.team_sensitivity_report")
     problem.event.require_distance("optimum_sensitivities")  # seconds per change, of a race
     check_type("optimum_sensitivities", "optimizer", optimizer, PacingOptimizer,
                "a pacing.PacingOptimizer or None", optional=True)  # fmt: skip

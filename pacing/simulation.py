@@ -69,7 +69,7 @@ from pacing.postprocess import (
     unfinished_message,
     w_prime_minimum,
 )
-from pacing.problem import PROBLEM_EXPECTED, Problem
+from pacing.problem import PROBLEM_EXPECTED, Problem, check_single_rider
 from pacing.profile import (
     PROFILE_HOLD_FRACTION,
     PROFILE_HOLD_MAX_S,
@@ -354,6 +354,7 @@ def _check_arguments(problem, dt, paper, continue_with_generic, tau_model, tau_s
                    error=ArgumentTypeError)  # fmt: skip
 
     check("problem", problem, Problem, PROBLEM_EXPECTED)
+    check_single_rider("simulate", problem, "pacing.simulate_team")
     problem.event.require_distance("simulate")
     for name, value in (("paper", paper), ("continue_with_generic", continue_with_generic)):
         check(name, value, bool, "True or False")

@@ -29,7 +29,14 @@ from typing import Any
 import numpy as np
 
 from pacing._arguments import number_from_text
-from pacing.problem import SECTIONS, Problem, check_problem, field_names, with_value
+from pacing.problem import (
+    SECTIONS,
+    Problem,
+    check_problem,
+    check_single_rider,
+    field_names,
+    with_value,
+)
 from pacing.profile import PowerProfile
 
 __all__ = [
@@ -336,6 +343,7 @@ def sweep(
         replay), ``seconds``.
     """
     check_problem("sweep", problem)
+    check_single_rider("sweep", problem)
     todo = _scenarios(grid, scenarios)
     workers = _workers(workers, len(todo))
     chunks = _chunks(todo, workers)

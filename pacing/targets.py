@@ -35,7 +35,7 @@ from pacing.collocation import Collocation
 from pacing.model import PARAMETER_NAMES
 from pacing.ocp import W_SCALE, Constraint, OptimalControlProblem, StatementBuilder
 from pacing.optimization import IpoptSettings, OptimalPacing, PacingOptimizer
-from pacing.problem import Problem, check_problem, with_value
+from pacing.problem import Problem, check_problem, check_single_rider, with_value
 
 __all__ = [
     "MIN_CP_W",
@@ -292,6 +292,7 @@ def plan_for_target(
         the wrong kind for the event (a distance for a race over a distance, say).
     """
     check_problem("plan_for_target", problem)
+    check_single_rider("plan_for_target", problem)
     if (time_s is None) == (distance_m is None):
         raise ValueError("plan_for_target: give exactly one of time_s and distance_m")
     asked = "time_s" if time_s is not None else "distance_m"

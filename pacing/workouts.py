@@ -16,7 +16,7 @@ import numpy as np
 
 from pacing.ride import Ride
 
-__all__ = ["Workout", "WorkoutStep", "workout_from_ride"]
+__all__ = ["Workout", "WorkoutStep", "workout_from_ride", "workout_from_team"]
 
 
 @dataclass(frozen=True)
@@ -96,3 +96,53 @@ def workout_from_ride(ride: Ride, *, name: str | None = None) -> Workout:
         f"steps at the plan's mean power; 100 % = CP {problem.rider.cp_w:g} W"
     )
     return Workout(name or f"pacing {problem.name}", description, tuple(steps), problem.rider.cp_w)
+
+
+def workout_from_team(ride: Ride, rider: str, *, name: str | None = None) -> Workout:
+    """One rider's part of a team pursuit's plan as half-lap steps at *their* power.
+
+    Each step lasts the team's half lap and asks for the rider's own mean power over it
+    (on the front or in the draft, by the plan); a rider who pulls off rehearses up to the
+    half lap in which they leave. 100 % is the rider's CP.
+
+    Parameters
+    ----------
+    ride : Ride
+        A team's ride that reached the finish (a :class:`pacing.team_result.TeamPacing`, or
+        a simulated plan), with its ``riders``.
+    rider : str
+        The rider's name.
+    name : str, optional
+        The workout's name; default ``"pacing <problem> <rider>"``.
+
+    Raises
+    ------
+    ValueError
+        If the ride is not a team's, names no such rider, or did not finish.
+    """
+    import dataclasses
+
+    riders = {r.name: r for r in getattr(ride, "riders", ())}
+    if not riders:
+        raise ValueError("workout_from_team: the ride is not a team pursuit's (no riders)")
+    if rider not in riders:
+        raise ValueError(
+            f"workout_from_team: no team rider named {rider!r} (riders: {', '.join(riders)})"
+        )
+    own = riders[rider]
+    view = dataclasses.replace(ride, series={**ride.series, "power_w": own.power_w})
+    plan = workout_from_ride(view, name=name or f"pacing {ride.problem.name} {rider}")
+    steps = plan.steps
+    if own.pulled_off_at_m is not None:
+        s, t = (np.asarray(ride.series[k], dtype=float) for k in ("distance_m", "time_s"))
+        leaves = float(np.interp(own.pulled_off_at_m, s, t))
+        steps = tuple(step for step in steps if step.start_s < leaves)
+    member = ride.problem.team.riders[ride.problem.team.index(rider)]
+    cp = member.rider.cp_w
+    off = own.pulled_off_at_m
+    left = "to the line" if off is None else f"to the pull-off at {off:.0f} m"
+    description = (
+        f"{ride.problem.name}: {rider}'s part of the team's plan (finish {ride.finish_time_s:.3f}"
+        f" s), {len(steps)} half-lap steps {left} at {rider}'s mean power; 100 % = CP {cp:g} W"
+    )
+    return Workout(plan.name, description, steps, cp)

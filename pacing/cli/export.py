@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-from pacing.cli._common import CommandError, add_problem_options, print_problem_header
+from pacing.cli._common import (
+    EXIT_BAD_INPUT,
+    CommandError,
+    add_problem_options,
+    print_problem_header,
+)
+from pacing.cli.team import add_turns_option, team_plan
 
 FORMAT_NAMES = {
     "zwo": "Zwift workout (ZWO)",
@@ -18,27 +24,67 @@ def run(args) -> int:
     from pacing.cli._boundary import stop_if_interrupted
     from pacing.io.problems import load_problem
     from pacing.io.workouts import workout_format, write_workout
-    from pacing.optimization import optimize
-    from pacing.workouts import workout_from_ride
+    from pacing.workouts import workout_from_ride, workout_from_team
 
     fmt = workout_format(args.workout, args.format)
     problem = load_problem(args.problem, args.overrides)
-    result = optimize(problem)
+    _check_rider(args, problem)
+    result = _optimum(problem, team_plan(args, problem))
     print_problem_header(problem)
     if not result.success:
         raise CommandError(
             f"optimisation failed: IPOPT says {result.solver.status}; no workout written"
         )
-    workout = workout_from_ride(result, name=args.name)
+    if args.rider is not None:
+        workout = workout_from_team(result, args.rider, name=args.name)
+        what = f"{args.rider}'s part of the team's plan"
+    else:
+        workout = workout_from_ride(result, name=args.name)
+        what = "the optimum's finish"
     shortest = min(step.duration_s for step in workout.steps)
     print(
         f"  {len(workout.steps)} steps of half laps, {workout.duration_s:.3f} s in all "
-        f"(the optimum's finish), shortest {shortest:.2f} s; 100 % = CP {workout.ftp_w:g} W"
+        f"({what}), shortest {shortest:.2f} s; 100 % = CP {workout.ftp_w:g} W"
     )
     stop_if_interrupted()
     path = write_workout(args.workout, workout, fmt)
     print(f"wrote {path} ({FORMAT_NAMES[fmt]})")
     return 0
+
+
+def _check_rider(args, problem) -> None:
+    """Bad input (exit 2): ``--rider`` without a team, or a team without ``--rider``."""
+    if args.rider is not None and problem.team is None:
+        raise CommandError(
+            f"--rider is for a team pursuit; problem {problem.name!r} has no [team] table",
+            EXIT_BAD_INPUT,
+        )
+    if args.rider is None and problem.team is not None:
+        raise CommandError(
+            f"problem {problem.name!r} is a team pursuit: say whose part to export with "
+            f"--rider ({', '.join(problem.team.names)})",
+            EXIT_BAD_INPUT,
+        )
+    if args.rider is not None and args.rider not in problem.team.names:
+        raise CommandError(
+            f"--rider {args.rider!r} is not a rider of the team ({', '.join(problem.team.names)})",
+            EXIT_BAD_INPUT,
+        )
+
+
+def _optimum(problem, plan):
+    """The optimum: of a team's plan (the best, or ``plan``), else the rider's."""
+    if plan is not None:
+        from pacing.team_optimization import optimize_team_plan
+
+        return optimize_team_plan(problem, plan)
+    if problem.team is not None:
+        from pacing.team_search import optimize_team
+
+        return optimize_team(problem).best
+    from pacing.optimization import optimize
+
+    return optimize(problem)
 
 
 def register(sub) -> None:
@@ -56,4 +102,10 @@ def register(sub) -> None:
         "--out", dest="workout", metavar="FILE", required=True, help="workout file to write"
     )
     p.add_argument("--name", help="the workout's name (default: 'pacing' and the problem's)")
+    p.add_argument(
+        "--rider",
+        metavar="NAME",
+        help="a team pursuit: export this rider's part of the best plan (their own power)",
+    )
+    add_turns_option(p, "a team pursuit: export a rider's part of this plan, not the best one")
     p.set_defaults(func=run)

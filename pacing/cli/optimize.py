@@ -33,7 +33,7 @@ def run(args) -> int:
     from pacing.io.problems import load_problem
 
     problem = load_problem(args.problem, args.overrides)
-    _check_turns(args, problem)
+    _check_team(args, problem)
     if problem.team is not None:
         from pacing.cli.team import run_optimize
 
@@ -54,18 +54,13 @@ def run(args) -> int:
     return 0
 
 
-def _check_turns(args, problem) -> None:
-    """Bad input (exit 2): ``--turns`` without a team, or a target for a team."""
-    for given, flag in ((args.turns, "--turns"), (args.order, "--order")):
-        if given is not None and problem.team is None:
-            raise CommandError(
-                f"{flag} is for a team pursuit; problem {problem.name!r} has no [team] table "
-                "(try --problem team-pursuit)",
-                EXIT_BAD_INPUT,
-            )
-    if args.turns is not None and args.order is not None:
-        raise CommandError("--turns gives the order already; leave out --order", EXIT_BAD_INPUT)
-    if problem.team is not None and (args.target_time or args.target_distance):
+def _check_team(args, problem) -> None:
+    """Bad input (exit 2): a target for a team, or ``--turns``/``--order`` without one."""
+    from pacing.cli.team import _order, team_plan
+
+    if problem.team is None:
+        team_plan(args, problem), _order(args, problem)  # their own bad-input errors
+    elif args.target_time or args.target_distance:
         raise CommandError(
             "--target-time and --target-distance are for a single rider; a team pursuit's "
             "plan is its fastest",

@@ -13,6 +13,7 @@ from pacing.cli._common import (
     read_power,
     unfinished_ride,
 )
+from pacing.cli.team import add_turns_option, team_plan
 
 
 def run(args: argparse.Namespace) -> int:
@@ -25,6 +26,7 @@ def run(args: argparse.Namespace) -> int:
     from pacing.ride import clock
 
     problem = load_problem(args.problem, args.overrides)
+    turns = team_plan(args, problem)
     power = None
     if args.power:
         power = read_power(args)
@@ -36,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
             actual=actual,
             sensitivity=args.sensitivity,
             continue_with_generic=args.continue_generic,
+            turns=turns,
         ),
         tolerance_s=args.tolerance,
     )
@@ -92,6 +95,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_problem_options(p)
     add_power_options(p, "power file (FIT, SRM or CSV) to replay")
+    add_turns_option(p, "a team pursuit: report this plan, not the best one")
     p.add_argument(
         "--splits",
         metavar="FILE",

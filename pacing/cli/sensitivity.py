@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 
 from pacing.cli._common import (
-    EXIT_BAD_INPUT,
     CommandError,
     add_output_options,
     add_power_options,
@@ -19,7 +18,7 @@ from pacing.cli._common import (
     unfinished_ride,
     write_outputs,
 )
-from pacing.cli.team import add_order_option, add_turns_option
+from pacing.cli.team import _order, add_order_option, add_turns_option, team_plan
 
 
 def run(args: argparse.Namespace) -> int:
@@ -33,12 +32,7 @@ def run(args: argparse.Namespace) -> int:
         from pacing.cli.team import run_sensitivity
 
         return run_sensitivity(args, problem)
-    if args.turns is not None or args.order is not None:
-        raise CommandError(
-            f"--turns and --order are for a team pursuit; problem {problem.name!r} has no "
-            "[team] table (try --problem team-pursuit)",
-            EXIT_BAD_INPUT,
-        )
+    team_plan(args, problem), _order(args, problem)  # bad input: --turns, --order alone
     if args.power:
         report = _replay_sensitivities(problem, args)
     else:

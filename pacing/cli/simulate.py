@@ -66,13 +66,12 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_team(args, problem) -> int:
     """A team's plan (``--turns``); bad input without a team or without a plan."""
-    from pacing.cli.team import run_simulate
+    from pacing.cli.team import run_simulate, team_plan
 
     if problem.team is None:
-        flag = "--turns" if args.turns is not None else "--speed"
+        team_plan(args, problem)  # --turns without a team: its own bad-input error
         raise CommandError(
-            f"{flag} is for a team pursuit; problem {problem.name!r} has no [team] table "
-            "(try --problem team-pursuit)",
+            f"--speed is for a team pursuit's plan; problem {problem.name!r} has no [team]",
             EXIT_BAD_INPUT,
         )
     if args.turns is None:

@@ -22,6 +22,8 @@ __all__ = [
     "run_optimize",
     "run_sensitivity",
     "run_simulate",
+    "team_plan",
+    "turn_schedule",
 ]
 
 
@@ -35,14 +37,27 @@ def add_turns_option(parser, what: str) -> None:
     )
 
 
-def _plan(args, problem):
-    """The plan of ``--turns`` (and its lap times), or (None, None)."""
+def turn_schedule(args, problem):
+    """The :class:`pacing.io.turns.TurnSchedule` of ``--turns``, or None without it.
+
+    Bad input (ValueError, exit 2) for a problem without a team, or a plan file it refuses.
+    """
     if getattr(args, "turns", None) is None:
-        return None, None
+        return None
+    if problem.team is None:
+        raise ValueError(
+            f"--turns is for a team pursuit; problem {problem.name!r} has no [team] table "
+            "(try --problem team-pursuit)"
+        )
     from pacing.io.turns import read_turn_plan
 
-    schedule = read_turn_plan(args.turns, problem)
-    return schedule.plan, schedule.lap_times_s
+    return read_turn_plan(args.turns, problem)
+
+
+def team_plan(args, problem):
+    """The :class:`pacing.team.TurnPlan` of ``--turns`` (:func:`turn_schedule`), or None."""
+    schedule = turn_schedule(args, problem)
+    return None if schedule is None else schedule.plan
 
 
 def add_order_option(parser) -> None:
@@ -59,6 +74,13 @@ def _order(args, problem) -> tuple[int, ...] | None:
     """The rider indices of ``--order`` (bad input unless it names every rider once)."""
     if getattr(args, "order", None) is None:
         return None
+    if problem.team is None:
+        raise ValueError(
+            f"--order is for a team pursuit; problem {problem.name!r} has no [team] table "
+            "(try --problem team-pursuit)"
+        )
+    if getattr(args, "turns", None) is not None:
+        raise ValueError("--turns gives the order already; leave out --order")
     names = [n.strip() for n in args.order.split(",")]
     team = problem.team.names
     if sorted(names) != sorted(team):
@@ -73,10 +95,10 @@ def _solve(args, problem, method, ipopt):
     from pacing.team_optimization import default_plan, optimize_team_plan
     from pacing.team_search import optimize_team
 
-    plan, _ = _plan(args, problem)
+    order = _order(args, problem)
+    plan = team_plan(args, problem)
     if plan is not None:
         return optimize_team_plan(problem, plan, method, solver=ipopt), None
-    order = _order(args, problem)
     start = default_plan(problem)
     if order is not None:
         start = dataclasses.replace(start, order=order)
@@ -150,8 +172,9 @@ def run_simulate(args, problem) -> int:
 
     if args.power or args.paper:
         raise ValueError("--turns simulates a team's plan; leave out --power and --paper")
-    plan, lap_times = _plan(args, problem)
-    result = simulate_team(problem, plan, **_target(args, problem, plan, lap_times))
+    schedule = turn_schedule(args, problem)
+    plan = schedule.plan
+    result = simulate_team(problem, plan, **_target(args, problem, plan, schedule.lap_times_s))
     print_problem_header(problem)
     if result.turns:
         print_turn_plan(result)
