@@ -70,6 +70,7 @@ from numpy.typing import ArrayLike
 from pacing._arguments import as_member
 from pacing._backend import Numeric, backend, is_symbolic
 from pacing.profile import check_power_samples
+from pacing.recurrence import decaying_sum
 
 __all__ = [
     "DCPConvention",
@@ -297,7 +298,8 @@ def w_prime_balance_integral(
     Power is held constant over each sample interval (``alignment``: ``[t_i, t_{i+1})`` by
     default, ``(t_{i-1}, t_i]`` with ``"end"``, for FIT records); the convolution is
     then exact on each interval and is evaluated by its recursive form
-    ``S_{i+1} = S_i exp(-h_i/tau) + W'exp_i tau (1 - exp(-h_i/tau))`` in O(n). At 1 Hz this
+    ``S_{i+1} = S_i exp(-h_i/tau) + W'exp_i tau (1 - exp(-h_i/tau))`` in O(n), summed in
+    closed form without a Python loop (:func:`pacing.recurrence.decaying_sum`). At 1 Hz this
     differs from Skiba's rectangle-rule sum ``sum W'exp(u) exp(-(t - u)/tau)`` by a factor
     ``1 - 1/(2 tau)`` per sample, under 0.2 % for tau > 300 s. The mean power below CP is the
     time-weighted mean over the intervals below CP.
@@ -366,17 +368,12 @@ def w_prime_balance_integral(
         model = f"Skiba et al. 2012 integral (tau: {tau_model.value})"
 
     if math.isinf(tau):
-        decay = np.ones_like(step)
+        exponent = np.zeros_like(step)
         gain = excess * step
     else:
-        decay = np.exp(-step / tau)
-        gain = excess * (-tau * np.expm1(-step / tau))
-    spent = np.empty(time_s.size)
-    spent[0] = 0.0
-    s = 0.0
-    for i, (d, g) in enumerate(zip(decay.tolist(), gain.tolist(), strict=True)):
-        s = s * d + g
-        spent[i + 1] = s
+        exponent = -step / tau
+        gain = excess * (-tau * np.expm1(exponent))
+    spent = decaying_sum(exponent, gain)
     return WPrimeBalance(time_s, w_prime - spent, model, tau, cp, w_prime, d_cp_w)
 
 
@@ -427,7 +424,8 @@ def w_prime_balance_differential(
     Power is held constant over each sample interval ``[t_i, t_{i+1})``, on which the rate
     is affine in the balance, ``dW/dt = a + b W`` (``a`` the rate at ``W = 0``, ``b W'``
     its change to ``W = W'``), and is solved exactly: ``W + a h`` where ``b = 0`` (at or
-    above CP), else ``W_eq + (W - W_eq) exp(b h)`` with ``W_eq = -a/b`` (W' itself). So the
+    above CP), else ``W_eq + (W - W_eq) exp(b h)`` with ``W_eq = -a/b`` (W' itself), summed
+    in closed form without a Python loop (:func:`pacing.recurrence.decaying_sum`). So the
     result does not depend on the step size for piecewise-constant power.
 
     Parameters
@@ -457,18 +455,13 @@ def w_prime_balance_differential(
     held = held_power(power_w, as_member(func, "alignment", SampleAlignment, alignment))
     a = w_prime_rate(held, 0.0, cp, w_prime)
     b = (w_prime_rate(held, w_prime, cp, w_prime) - a) / w_prime
+    # In the deficit W'0 - W: below CP it decays by exp(b h) (W_eq = -a/b is W'0), at or
+    # above CP it grows by -a h.
     recovering = b < 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        level = np.where(recovering, -a / b, 0.0)  # W_eq where the deficit decays
-    factor = np.exp(b * step)
-    gain = a * step
-    balance = np.empty(time_s.size)
-    w = w_prime
-    balance[0] = w
-    rows = zip(recovering.tolist(), level.tolist(), factor.tolist(), gain.tolist(), strict=True)
-    for i, (decays, w_eq, f, g) in enumerate(rows):
-        w = w_eq + (w - w_eq) * f if decays else w + g
-        balance[i + 1] = w
+    deficit = decaying_sum(
+        np.where(recovering, b * step, 0.0), np.where(recovering, 0.0, -a * step)
+    )
+    balance = w_prime - deficit
     return WPrimeBalance(time_s, balance, "Skiba et al. 2015 differential", None, cp, w_prime)
 
 
