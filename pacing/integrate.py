@@ -363,7 +363,9 @@ def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, 
     """Call ``rollout`` chunk by chunk from ``x`` until ``done(x, t)``; states and records.
 
     Numpy arrays are bound to the function's buffers: no copies through ``casadi.DM``.
-    CasADi is column-major, so a ``(steps, n)`` C-ordered array is its ``(n, steps)`` matrix.
+    CasADi is column-major, so a ``(steps, n)`` C-ordered array is its ``(n, steps)`` matrix;
+    the chunks are joined as such, a copy at memory speed, and returned as ``(K+1, n_x)``
+    states (the start included) and ``(K, len(RECORD_NAMES))`` records, C-ordered.
     The state's and the power input's sizes are the function's: a tangent roll-out
     (:func:`tangent_rollout_function`) carries its sensitivities in the state and takes the
     power's time derivative (``slope_at``, [W/s]) in rows 3-5 of its power input.
@@ -373,25 +375,40 @@ def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, 
     x0, power = np.empty(n_x), np.empty((steps, n_power))
     for i, array in enumerate((x0, power, pv)):
         buffer.set_arg(i, memoryview(array))
-    states, records, k0 = [x[:, None]], [], 0
+    states, records, k0 = [x[None, :]], [], 0
     sampled = ((power_at, 0),) if slope_at is None else ((power_at, 0), (slope_at, 3))
+    offsets = np.arange(steps)
     while True:
         xs, rec = np.empty((steps, n_x)), np.empty((steps, len(RECORD_NAMES)))
         buffer.set_res(0, memoryview(xs))
         buffer.set_res(1, memoryview(rec))
         x0[:] = x
-        tk = (k0 + np.arange(steps)) * dt
+        tk = (k0 + offsets) * dt
         for function, row in sampled:
             power[:, row] = function(tk)
             power[:, row + 1] = function(tk + dt / 2)
             power[:, row + 2] = function(tk + dt)
         evaluate()
-        states.append(xs.T)
-        records.append(rec.T)
+        states.append(xs)
+        records.append(rec)
         k0 += steps
         x = xs[-1]
         if done(x, k0 * dt):
-            return np.hstack(states), records
+            return np.concatenate(states), np.concatenate(records)
+
+
+def _grid(xs, records, power_at, pv, dt) -> Grid:
+    """The :class:`Grid` of a roll-out's states and records (:func:`_chunks`).
+
+    The record at the last state is evaluated here; ``rec`` is a transposed view of the
+    joined records, so no row-by-row copy is made.
+    """
+    t = np.arange(xs.shape[0]) * dt
+    requested = power_at(t)
+    last = record_function()(xs[-1, :2], requested[-1], pv).full()
+    rec = np.concatenate([records, last.T]).T
+    s, v = np.ascontiguousarray(xs[:, 0]), np.ascontiguousarray(xs[:, 1])
+    return Grid(t, s, v, rec, requested, True)
 
 
 def roll_out(
@@ -435,11 +452,7 @@ def roll_out(
     xs, records = _chunks(
         rollout, x, power_at, pv, dt, steps, lambda x, t: x[0] >= distance_m or t >= stop_s
     )
-    t = np.arange(xs.shape[1]) * dt
-    requested = power_at(t)
-    last = record_function()(xs[:, -1], requested[-1], pv).full()
-    rec = np.hstack([*records, last])
-    return Grid(t, xs[0], xs[1], rec, requested, True), backend
+    return _grid(xs, records, power_at, pv, dt), backend
 
 
 # --------------------------------------------------------------------------------------------
@@ -667,11 +680,7 @@ def roll_out_tangent(
         rollout, x, power_at, pv, dt, steps,
         lambda x, t: x[0] >= distance_m or t >= stop_s, slope_at,
     )  # fmt: skip
-    t = np.arange(xs.shape[1]) * dt
-    requested = power_at(t)
-    last = record_function()(xs[:2, -1], requested[-1], pv).full()
-    grid = Grid(t, xs[0], xs[1], np.hstack([*records, last]), requested, True)
-    return grid, xs[2:].reshape(2, m, -1, order="F")
+    return _grid(xs, records, power_at, pv, dt), xs[:, 2:].T.reshape(2, m, -1, order="F")
 
 
 def crossing_derivatives(

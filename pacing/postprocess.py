@@ -115,10 +115,20 @@ def series_of(
     )
     series["w_prime_balance_j"] = differential.balance_j
     series["w_prime_balance_integral_j"] = integral.balance_j
-    check_finite(series)
+    check_finite({name: series[name] for name in _CHECKED_AFTER_W_PRIME})
     series["region"] = problem.velodrome.region(s).astype(int)
     return {name: _read_only(series[name]) for name in SERIES_NAMES}, differential, integral, notes
 
+
+_CHECKED_AFTER_W_PRIME = (
+    "time_s",
+    "power_requested_w",
+    "speed_com_mps",
+    "w_prime_balance_j",
+    "w_prime_balance_integral_j",
+)
+"""The series :func:`check_finite` looks at again once the W' balances are added: those two
+and the ones its message quotes (the others were checked before)."""
 
 MAX_SPEED_MPS = 100.0
 """Highest speed a simulation may reach [m/s] (360 km/h, some four times the fastest track

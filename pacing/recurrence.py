@@ -62,9 +62,12 @@ def decaying_sum(exponent: ArrayLike, addend: ArrayLike, start: float = 0.0) -> 
         raise ValueError("decaying_sum: every exponent must be <= 0 (a decay, not a growth)")
     y = np.empty(exponent.size + 1)
     y[0] = start
-    # The block of each sample: how many spans its summed exponent has fallen.
-    level = np.floor(np.concatenate([[0.0], -np.cumsum(exponent)]) / BLOCK_SPAN)
-    edges = [0, *(np.flatnonzero(np.diff(level)) + 1).tolist(), y.size]
+    if not np.sum(exponent) > -BLOCK_SPAN:
+        # The block of each sample: how many spans its summed exponent has fallen.
+        level = np.floor(np.concatenate([[0.0], -np.cumsum(exponent)]) / BLOCK_SPAN)
+        edges = [0, *(np.flatnonzero(np.diff(level)) + 1).tolist(), y.size]
+    else:  # one block (a pursuit's whole ride, mostly)
+        edges = [0, y.size]
     for first, end in itertools.pairwise(edges):
         if first > 0:  # into the block by one step of the recurrence itself
             y[first] = math.exp(exponent[first - 1]) * y[first - 1] + addend[first - 1]

@@ -82,6 +82,16 @@ def test_random_inputs_match_the_loop(seed):
     )
 
 
+def test_one_block_of_slight_decay_matches_the_loop():
+    # The summed exponent stays above -BLOCK_SPAN: one closed-form block, no restart.
+    rng = np.random.default_rng(7)
+    exponent, addend = -rng.uniform(0.0, 1e-4, 2000), rng.uniform(0.0, 10.0, 2000)
+    assert np.sum(exponent) > -BLOCK_SPAN
+    np.testing.assert_allclose(
+        decaying_sum(exponent, addend, 5.0), _loop(exponent, addend, 5.0), rtol=1e-13
+    )
+
+
 def test_empty_and_bad_inputs():
     np.testing.assert_array_equal(decaying_sum([], [], start=2.0), [2.0])
     with pytest.raises(ValueError, match="must be <= 0"):
