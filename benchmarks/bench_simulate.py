@@ -2,19 +2,28 @@
 
 Prints a Markdown table of the measured figures; copy it into benchmarks/README.md with the
 machine it ran on. Every figure is a wall-clock median over repeats in this process.
+
+``--floor`` measures instead what bounds the compiled RK4 step: the same 26,000-step
+roll-out with the lean angle's solve (eq. 9-10) written other ways or left out, and on a
+flat straight track (the physics changed on purpose, to find the floor; nothing else uses it).
 """
 
+import contextlib
+import dataclasses
+import math
 import os
 import platform
+import sys
 import warnings
 
 import numpy as np
 from _timing import clock, once  # benchmarks/_timing.py
 
-from pacing import integrate, simulation
-from pacing.energy import w_prime_balance_differential, w_prime_balance_integral
+from pacing import integrate, model, physics, postprocess, simulation
+from pacing.energy import TauModel, w_prime_balance_differential, w_prime_balance_integral
 from pacing.model import build_model, parameter_vector
 from pacing.problem import Problem
+from pacing.profile import power_source
 
 
 def rollout_only(problem, dt, jit, seconds):
@@ -46,6 +55,106 @@ def rollout_only(problem, dt, jit, seconds):
             x0[:] = xs[-1]
 
     return backend, chunks * steps, clock(run), clock(run_buffer)
+
+
+def breakdown(problem, dt):
+    """Medians [s] of simulate(), its roll-out and its two W' balances at step ``dt``."""
+    source = power_source(problem, None, False, where="simulate")
+    pv = parameter_vector(problem.parameters())
+    stop = min(source.stop_s + source.hold_s, integrate.time_limit_s(problem.event.distance_m))
+
+    def roll():
+        return integrate.roll_out(
+            [0.0, 0.0], source.power_at, pv, dt, distance_m=problem.event.distance_m, stop_s=stop
+        )
+
+    grid, _ = roll()
+    end, _ = postprocess.end_of_ride(grid, problem, source, pv)
+    series, *_ = postprocess.series_of(problem, grid, end, TauModel.SKIBA_2012, None)
+    rider = dataclasses.replace(problem.rider, cp_w=problem.cp_at_venue_w)  # as simulate()
+
+    def balances():
+        postprocess.w_prime_balances(
+            series["time_s"], series["power_w"], rider, TauModel.SKIBA_2012, None
+        )
+
+    total, low = clock(lambda: simulation.simulate(problem, dt=dt))
+    return total, low, clock(roll)[0], clock(balances)[0], series["time_s"].size
+
+
+def lean_tangent_form(speed, kappa, com_height):
+    """eq. 9-10 solved for tan(lean), no trigonometry in the iterations (``--floor`` only).
+
+    ``tan(lean) (1 - L_m kappa sin(lean)) = v^2 kappa / g`` from its first-order guess in
+    ``L_m kappa``, two Newton steps (round-off over 0-25 m/s, radii 15-60 m), one atan.
+    """
+    xp = physics.backend(speed, kappa, com_height)
+    t0, tilt = speed**2 * kappa / physics.GRAVITY, com_height * kappa
+    t = t0 / (1 - tilt * t0 / xp.sqrt(1 + t0 * t0))
+    for _ in range(2):
+        w = 1 / xp.sqrt(1 + t * t)
+        t = t - (t * (1 - tilt * t * w) - t0) / (1 - tilt * t * w * (1 + w * w))
+    return math.pi / 2 - xp.atan(t)
+
+
+@contextlib.contextmanager
+def patched(module, name, value):
+    """``module.name`` replaced, the model and roll-outs rebuilt; restored afterwards."""
+    saved = getattr(module, name)
+    setattr(module, name, value)
+    try:
+        for cache in (integrate._STEPS, integrate._ROLLOUTS):
+            cache.clear()
+        build_model.cache_clear()
+        yield
+    finally:
+        setattr(module, name, saved)
+        for cache in (integrate._STEPS, integrate._ROLLOUTS):
+            cache.clear()
+        build_model.cache_clear()
+
+
+def floor():
+    """The 26,000-step compiled roll-out with the lean solve written other ways or left out."""
+    problem = Problem()
+    variants = [
+        ("as built: point-mass guess, 3 Newton steps on eq. 9-10 (sin, cos each)", None),
+        ("tangent form: 2 Newton steps without trigonometry, one atan", lean_tangent_form),
+        (
+            "point-mass lean only, atan(v^2 kappa / g) (not the model: a bound)",
+            lambda v, k, lm: math.pi / 2 - physics.backend(v, k, lm).atan(v**2 * k / 9.80665),
+        ),
+        (
+            "upright everywhere, no lean solve (not the model: a bound)",
+            lambda v, k, lm: 0 * v + math.pi / 2,
+        ),
+    ]
+    rows = []
+    for name, lean in variants:
+        context = (
+            contextlib.nullcontext() if lean is None else patched(physics, "tipping_angle", lean)
+        )
+        with context:
+            backend, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0)
+            instructions = integrate.step_function(0.01).n_instructions()
+        rows.append((f"{name}; {instructions} instructions", n, med, low, backend))
+    flat = lambda s, p: (0 * s, 0 * s + 0.2)  # noqa: E731
+    with patched(model, "track_at", flat), patched(physics, "tipping_angle", variants[3][1]):
+        backend, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0)
+        instructions = integrate.step_function(0.01).n_instructions()
+    rows.append(
+        (
+            f"flat straight track, no lean (the rest of the model); {instructions} instructions",
+            n,
+            med,
+            low,
+            backend,
+        )
+    )
+    print("| roll-out variant (dt = 0.01 s) | steps | median | min |")
+    print("|---|---|---|---|")
+    for name, n, med, low, backend in rows:
+        print(f"| {name} ({backend}) | {n} | {1e3 * med:.1f} ms | {1e3 * low:.1f} ms |")
 
 
 def main():
@@ -95,6 +204,17 @@ def main():
             (
                 f"simulate(), 4 km, default dt = {simulation.RK4_DT_S:g} s ({result.backend})",
                 f"{1e3 * med:.1f} ms (min {1e3 * low:.1f})",
+            )
+        )
+
+    for dt in (0.05, 0.01):
+        total, low, roll, balances, samples = breakdown(problem, dt)
+        rows.append(
+            (
+                f"simulate(), 4 km, dt = {dt:g} s: total; roll-out; both W' balances "
+                f"({samples} samples); the rest",
+                f"{1e3 * total:.1f} ms (min {1e3 * low:.1f}); {1e3 * roll:.1f}; "
+                f"{1e3 * balances:.1f}; {1e3 * (total - roll - balances):.1f} ms",
             )
         )
 
@@ -153,4 +273,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    floor() if "--floor" in sys.argv[1:] else main()

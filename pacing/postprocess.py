@@ -90,6 +90,7 @@ def series_of(
     """
     n = end["k"] + 1  # grid points before the end sample
     rec = np.hstack([grid.rec[:, :n], end["rec"][:, None]])
+    rec.setflags(write=False)  # its rows become series: read-only views, not copies
     t = np.append(grid.t[:n], end["t"])
     s = np.append(grid.s[:n], end["s"])
     series = {
@@ -320,9 +321,9 @@ def clipping(series: Mapping[str, np.ndarray], dt: float) -> tuple[float, float,
 
 
 def _read_only(values: np.ndarray) -> np.ndarray:
-    array = np.array(values)
-    array.setflags(write=False)
-    return array
+    """``values`` made read-only in place: :func:`series_of` builds every series afresh."""
+    values.setflags(write=False)
+    return values
 
 
 def w_prime_minimum(balance: WPrimeBalance, distance: np.ndarray) -> WPrimeMinimum:
