@@ -142,6 +142,11 @@ def check_finite(series: Mapping[str, np.ndarray]) -> None:
     A centre-of-mass speed over :data:`MAX_SPEED_MPS` counts as not finite.
     """
     speed = np.asarray(series["speed_com_mps"])
+    # A sum is finite when every term is (and may overflow when they are: then look closer).
+    if np.max(speed) <= MAX_SPEED_MPS and all(
+        math.isfinite(np.sum(values)) for values in series.values()
+    ):
+        return
     for name, values in series.items():
         bad = ~np.isfinite(values)
         if name == "speed_com_mps":
