@@ -38,6 +38,7 @@ from pacing._backend import Numeric
 from pacing.model import AUX_NAMES, PARAMETER_NAMES, build_model
 
 __all__ = [
+    "CHUNKS_RESERVED",
     "CHUNK_S",
     "COMPILER_FLAGS",
     "COMPILE_TIMEOUT_S",
@@ -359,13 +360,19 @@ class Grid:
     """Crossings on the Hermite interpolant (RK4) or linear within a step (the paper)."""
 
 
+CHUNKS_RESERVED = 16
+"""Chunks of :data:`CHUNK_S` for which a roll-out reserves its arrays at once (5 min 20 s of
+riding; a longer ride doubles them as it goes). Pages are only touched as they are filled."""
+
+
 def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, slope_at=None):
     """Call ``rollout`` chunk by chunk from ``x`` until ``done(x, t)``; states and records.
 
     Numpy arrays are bound to the function's buffers: no copies through ``casadi.DM``.
-    CasADi is column-major, so a ``(steps, n)`` C-ordered array is its ``(n, steps)`` matrix;
-    the chunks are joined as such, a copy at memory speed, and returned as ``(K+1, n_x)``
-    states (the start included) and ``(K, len(RECORD_NAMES))`` records, C-ordered.
+    CasADi is column-major, so the ``(steps, n)`` C-ordered rows of one array reserved for the
+    whole ride are its ``(n, steps)`` matrix, and each chunk is written in place: returned as
+    ``(K+1, n_x)`` states (the start included) and ``(K+1, len(RECORD_NAMES))`` records,
+    C-ordered, whose last row is left for the caller (the record at the last state).
     The state's and the power input's sizes are the function's: a tangent roll-out
     (:func:`tangent_rollout_function`) carries its sensitivities in the state and takes the
     power's time derivative (``slope_at``, [W/s]) in rows 3-5 of its power input.
@@ -375,40 +382,46 @@ def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, 
     x0, power = np.empty(n_x), np.empty((steps, n_power))
     for i, array in enumerate((x0, power, pv)):
         buffer.set_arg(i, memoryview(array))
-    states, records, k0 = [x[None, :]], [], 0
+    states = np.empty((CHUNKS_RESERVED * steps + 1, n_x))
+    records = np.empty((CHUNKS_RESERVED * steps + 1, len(RECORD_NAMES)))
+    states[0], k0 = x, 0
     sampled = ((power_at, 0),) if slope_at is None else ((power_at, 0), (slope_at, 3))
     offsets = np.arange(steps)
     while True:
-        xs, rec = np.empty((steps, n_x)), np.empty((steps, len(RECORD_NAMES)))
-        buffer.set_res(0, memoryview(xs))
-        buffer.set_res(1, memoryview(rec))
-        x0[:] = x
+        if k0 + steps >= records.shape[0]:  # a long ride: twice the room
+            states, records = (_doubled(array, k0 + 1) for array in (states, records))
+        buffer.set_res(0, memoryview(states[k0 + 1 : k0 + 1 + steps]))
+        buffer.set_res(1, memoryview(records[k0 : k0 + steps]))
+        x0[:] = states[k0]
         tk = (k0 + offsets) * dt
         for function, row in sampled:
             power[:, row] = function(tk)
             power[:, row + 1] = function(tk + dt / 2)
             power[:, row + 2] = function(tk + dt)
         evaluate()
-        states.append(xs)
-        records.append(rec)
         k0 += steps
-        x = xs[-1]
-        if done(x, k0 * dt):
-            return np.concatenate(states), np.concatenate(records)
+        if done(states[k0], k0 * dt):
+            return states[: k0 + 1], records[: k0 + 1]
+
+
+def _doubled(array: np.ndarray, filled: int) -> np.ndarray:
+    """``array`` with twice its rows, the first ``filled`` copied."""
+    grown = np.empty((2 * array.shape[0], array.shape[1]))
+    grown[:filled] = array[:filled]
+    return grown
 
 
 def _grid(xs, records, power_at, pv, dt) -> Grid:
     """The :class:`Grid` of a roll-out's states and records (:func:`_chunks`).
 
-    The record at the last state is evaluated here; ``rec`` is a transposed view of the
-    joined records, so no row-by-row copy is made.
+    The record at the last state is evaluated here, into the records' last row; ``rec`` is
+    their transposed view, so no row-by-row copy is made.
     """
     t = np.arange(xs.shape[0]) * dt
     requested = power_at(t)
-    last = record_function()(xs[-1, :2], requested[-1], pv).full()
-    rec = np.concatenate([records, last.T]).T
+    records[-1] = record_function()(xs[-1, :2], requested[-1], pv).full().ravel()
     s, v = np.ascontiguousarray(xs[:, 0]), np.ascontiguousarray(xs[:, 1])
-    return Grid(t, s, v, rec, requested, True)
+    return Grid(t, s, v, records.T, requested, True)
 
 
 def roll_out(

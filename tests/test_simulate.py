@@ -624,3 +624,26 @@ def test_absurd_power_is_refused_not_returned():
     for paper in (False, True):
         with pytest.raises(ValueError, match="beyond anything the model can ride"):
             simulate(Problem(), power, paper=paper)
+
+
+def test_a_ride_past_the_reserved_chunks_grows_its_arrays_without_changing_them(monkeypatch):
+    # One chunk reserved: every further chunk doubles the arrays, whose filled rows must
+    # come through unchanged; the grid is then the one of a roll-out that reserved enough.
+    from pacing import integrate
+    from pacing.model import parameter_vector
+
+    pv = parameter_vector(Problem().parameters())
+    power = Problem().profile.power_at
+
+    def grid():
+        return integrate.roll_out([0.0, 0.0], power, pv, 0.5, distance_m=2000.0, stop_s=1e3,
+                                  jit=False)[0]  # fmt: skip
+
+    monkeypatch.setattr(integrate, "CHUNKS_RESERVED", 1)
+    grown = grid()
+    monkeypatch.setattr(integrate, "CHUNKS_RESERVED", 16)
+    reserved = grid()
+    assert grown.t.size > 5 * round(integrate.CHUNK_S / 0.5)  # several doublings
+    for name in ("t", "s", "v", "rec", "requested"):
+        assert np.array_equal(getattr(grown, name), getattr(reserved, name)), name
+    assert grown.s[-1] >= 2000.0 and np.all(np.diff(grown.s) >= 0)
