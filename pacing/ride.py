@@ -240,11 +240,13 @@ def laps_from_splits(
     ends = [(sp.distance_m, sp.time_s) for sp in splits if sp.lap]
     if finish is not None and (not ends or ends[-1][0] < finish[0] - 1e-9):
         ends.append(finish)
+    # the work at every lap's end and at the start, in one pass over the ride
+    work = np.interp([0.0, *(ts for _, ts in ends)], time_s, work_j).tolist()
     laps = []
     previous_d, previous_t = 0.0, 0.0
     for number, (d, ts) in enumerate(ends, start=1):
         lap_time = ts - previous_t
-        energy_j = np.interp(ts, time_s, work_j) - np.interp(previous_t, time_s, work_j)
+        energy_j = work[number] - work[number - 1]
         laps.append(Lap(number, d, ts, lap_time, d - previous_d, float(energy_j / lap_time)))
         previous_d, previous_t = d, ts
     return tuple(laps)
