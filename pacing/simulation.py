@@ -120,7 +120,7 @@ __all__ = [
 RK4_DT_S = 0.05
 """Default step of the RK4 procedure [s]: the paper's step, but fourth order. Against a
 converged step (0.00125 s) it moves the default 4 km time by 6 microseconds and simulates
-4 km in about 6 ms (benchmarks/README.md); smaller steps buy nothing but time."""
+4 km in about 5 ms (benchmarks/README.md); smaller steps buy nothing but time."""
 
 
 class Integrator(enum.StrEnum):
