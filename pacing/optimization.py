@@ -25,6 +25,7 @@ import numpy as np
 from pacing._arguments import check_type
 from pacing.collocation import Collocation, Transcription, check_integer, check_number
 from pacing.events import statement_for
+from pacing.nlp_cache import CompileMode, check_compile_mode, library_for, solver_options
 from pacing.ocp import W_SCALE, OptimalControlProblem, StatementBuilder
 from pacing.optimum import DENSE_POINTS, SERIES_KEYS, OptimalPacing, SolverStats, optimal_pacing
 from pacing.problem import Problem, check_problem
@@ -75,9 +76,16 @@ class IpoptSettings:
     mu_strategy : {"monotone", "adaptive"}
         Barrier-parameter update (:data:`MU_STRATEGY`).
     expand : bool
-        Expand the NLP to one SX graph before solving (:data:`EXPAND`).
+        Expand the NLP to one SX graph before solving (:data:`EXPAND`); not used when the
+        NLP is compiled.
     verbose : bool
         Print IPOPT's iterations.
+    compile : {"auto", "yes", "no"}
+        Evaluate the NLP's functions as compiled code from the on-disk cache
+        (:mod:`pacing.nlp_cache`): ``"auto"`` uses a cached library if there is one and
+        otherwise the VM (never compiles: a first solve stays quick); ``"yes"`` compiles on
+        a miss (about 5 s for the default NLP, once per structure; the VM with one warning
+        if there is no gcc or the compile fails); ``"no"`` always the VM.
     """
 
     tolerance: float = 1e-8
@@ -85,8 +93,10 @@ class IpoptSettings:
     mu_strategy: Literal["monotone", "adaptive"] = MU_STRATEGY
     expand: bool = EXPAND
     verbose: bool = False
+    compile: CompileMode = "auto"
 
     def __post_init__(self):
+        check_compile_mode("ipopt.compile", self.compile)
         check_number("ipopt.tolerance", self.tolerance, 1e-14, 1e-2)
         check_integer("ipopt.max_iterations", self.max_iterations, 1, 100000)
         if self.mu_strategy not in ("monotone", "adaptive"):
@@ -237,7 +247,10 @@ class PacingOptimizer:
         self.statement = self.state(problem)
         self.transcription = Transcription(self.statement, self.method)
         nlp = self.transcription.nlp
-        self.solver = ca.nlpsol("pacing", "ipopt", nlp, self.settings.options())
+        self.library = library_for(nlp, self.settings.compile)
+        """The compiled library the NLP is evaluated with, or None (CasADi's VM)."""
+        options = solver_options(self.settings.options(), self.library)
+        self.solver = ca.nlpsol("pacing", "ipopt", self.library or nlp, options)
         self._warm: ca.Function | None = None  # built on the first warm start
         self.lbg, self.ubg = self.transcription.lbg, self.transcription.ubg
         self._previous: dict[str, np.ndarray] | None = None
@@ -255,8 +268,9 @@ class PacingOptimizer:
         It costs as much to build as the cold solver (about 2 s for the hour's NLP).
         """
         if self._warm is None:
-            options = self.settings.options(warm=True)
-            self._warm = ca.nlpsol("pacing_warm", "ipopt", self.transcription.nlp, options)
+            options = solver_options(self.settings.options(warm=True), self.library)
+            nlp = self.library or self.transcription.nlp
+            self._warm = ca.nlpsol("pacing_warm", "ipopt", nlp, options)
         return self._warm
 
     def state(self, problem: Problem) -> OptimalControlProblem:
@@ -351,6 +365,7 @@ class PacingOptimizer:
             build_s=self.build_s,
             solve_s=solve_s,
             objective=float(raw["f"][0]),
+            compiled=self.library is not None,
         )
         if solver_stats.success:
             self._previous = raw

@@ -54,6 +54,8 @@ class SolverStats:
     build_s: float
     solve_s: float
     objective: float
+    compiled: bool = False
+    """Whether IPOPT evaluated the NLP through compiled code (:mod:`pacing.nlp_cache`)."""
 
     @property
     def wall_s(self) -> float:
