@@ -247,6 +247,7 @@ def _run_all(commands: Sequence[Sequence[str]], deadline: float) -> None:
             if process.poll() is None:
                 process.kill()
                 process.wait()
+            process.stderr.close()
 
 
 def build_library(nlp: dict[str, ca.MX], key: str | None = None) -> str:

@@ -1,0 +1,219 @@
+"""The on-disk cache of compiled NLPs: hits, misses, bad entries, concurrent writers, fallback.
+
+Every test works on a coarse NLP (a 1 km race, degree 1) whose functions compile in about two
+seconds, in a cache directory of its own under pytest's tmp_path.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pacing import nlp_cache
+from pacing.optimization import Collocation, IpoptSettings, PacingOptimizer
+from pacing.problem import Event, Problem, with_value
+from pacing.sensitivity import optimum_sensitivities
+
+COARSE = Collocation(intervals=16, degree=1, time_intervals=4)
+PROBLEM = Problem(event=Event(distance_m=1000.0))
+REPOSITORY = Path(__file__).resolve().parents[1]
+NEEDS_GCC = pytest.mark.skipif(shutil.which("gcc") is None, reason="no gcc on PATH")
+
+
+def _optimizer(compile_mode, problem=PROBLEM):
+    return PacingOptimizer(problem, COARSE, solver=IpoptSettings(compile=compile_mode))
+
+
+@pytest.fixture(autouse=True)
+def fresh_process_state(monkeypatch, tmp_path):
+    """An empty cache directory of the test's own, and no failure remembered."""
+    monkeypatch.setenv(nlp_cache.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setattr(nlp_cache, "_UNAVAILABLE", [])
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """One compiled library of the coarse NLP, and its key; tests copy it into their cache."""
+    directory = tmp_path_factory.mktemp("built")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv(nlp_cache.CACHE_ENV, str(directory))
+        nlp = _optimizer("no").transcription.nlp
+        key = nlp_cache.nlp_key(nlp, shutil.which("gcc"))
+        return Path(nlp_cache.build_library(nlp, key)), key
+
+
+def _install(built) -> Path:
+    """The built library copied into this test's (empty) cache; its path there."""
+    library, _ = built
+    cache = Path(nlp_cache.cache_directory())
+    cache.mkdir(parents=True, exist_ok=True)
+    return Path(shutil.copy2(library, cache / library.name))
+
+
+def test_cache_directory_follows_the_environment(monkeypatch, tmp_path):
+    monkeypatch.setenv(nlp_cache.CACHE_ENV, str(tmp_path / "mine"))
+    assert nlp_cache.cache_directory() == str(tmp_path / "mine")
+    monkeypatch.delenv(nlp_cache.CACHE_ENV)
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert nlp_cache.cache_directory() == str(tmp_path / "xdg" / "pacing")
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert nlp_cache.cache_directory() == str(tmp_path / "home" / ".cache" / "pacing")
+
+
+def test_bad_compile_mode_is_one_line():
+    with pytest.raises(ValueError, match=r"^ipopt.compile must be 'auto', 'yes' or 'no', got 'x'$"):
+        IpoptSettings(compile="x")
+
+
+def test_the_key_follows_structure_not_parameters():
+    gcc = shutil.which("gcc")
+    base = _optimizer("no").transcription.nlp
+    other_cda = _optimizer("no", with_value(PROBLEM, "rider.cda_m2", 0.25)).transcription.nlp
+    other_mesh = PacingOptimizer(PROBLEM, Collocation(intervals=16, degree=2, time_intervals=4),
+                                 solver=IpoptSettings(compile="no")).transcription.nlp  # fmt: skip
+    assert nlp_cache.nlp_key(base, gcc) == nlp_cache.nlp_key(other_cda, gcc)
+    assert nlp_cache.nlp_key(base, gcc) != nlp_cache.nlp_key(other_mesh, gcc)
+
+
+@NEEDS_GCC
+def test_miss_then_hit(tmp_path):
+    # auto never compiles: a miss is the VM, and nothing is written
+    assert _optimizer("auto").library is None
+    assert not (tmp_path / "cache").exists()
+    built = _optimizer("yes")  # a miss with "yes" compiles and stores
+    assert built.library is not None and Path(built.library).parent == tmp_path / "cache"
+    stamp = os.stat(built.library).st_mtime_ns
+    again = _optimizer("auto")  # a hit: the same file, not rebuilt
+    assert again.library == built.library
+    assert os.stat(again.library).st_mtime_ns == stamp
+    assert [e.complete for e in nlp_cache.cache_entries()] == [True]  # no build leftovers
+    assert again.solve().solver.compiled
+
+
+@NEEDS_GCC
+def test_compiled_and_vm_give_the_same_optimum(built):
+    _install(built)
+    compiled, vm = _optimizer("auto"), _optimizer("no")
+    assert compiled.library is not None and vm.library is None
+    a, b = compiled.solve(), vm.solve()
+    assert a.success and b.success and a.solver.compiled and not b.solver.compiled
+    # the same functions evaluated two ways: agreement far inside IPOPT's tol (1e-8)
+    assert a.finish_time_s == pytest.approx(b.finish_time_s, rel=1e-10)
+    assert np.allclose(a.raw["x"], b.raw["x"], rtol=1e-8, atol=1e-8)
+    assert np.allclose(a.raw["lam_p"], b.raw["lam_p"], rtol=1e-6, atol=1e-9)
+
+
+@NEEDS_GCC
+def test_one_compiled_nlp_serves_two_parameter_values(built):
+    _install(built)
+    optimizer = _optimizer("auto")
+    slippery = with_value(PROBLEM, "rider.cda_m2", 0.20)
+    draggy = with_value(PROBLEM, "rider.cda_m2", 0.24)
+    fast, slow = optimizer.solve(slippery), optimizer.solve(draggy)
+    assert fast.solver.compiled and slow.solver.compiled
+    assert fast.finish_time_s < slow.finish_time_s  # the parameter reached the compiled code
+    for problem, result in ((slippery, fast), (draggy, slow)):
+        vm = _optimizer("no", problem).solve()
+        assert result.finish_time_s == pytest.approx(vm.finish_time_s, rel=1e-8)
+    # the envelope-theorem sensitivities read the same compiled NLP's multipliers
+    report = optimum_sensitivities(draggy, optimizer=optimizer)
+    reference = optimum_sensitivities(draggy, optimizer=_optimizer("no", draggy))
+    assert [r.seconds_per_step for r in report.rows] == pytest.approx(
+        [r.seconds_per_step for r in reference.rows], rel=1e-5, abs=1e-9
+    )
+
+
+@NEEDS_GCC
+def test_a_corrupt_entry_is_removed_and_rebuilt(built):
+    entry = _install(built)
+    entry.write_bytes(b"\x7fELF not really a library")
+    assert _optimizer("auto").library is None  # detected: the VM, and the entry is gone
+    assert not entry.exists()
+    entry.write_bytes(entry.name.encode() * 3)
+    rebuilt = _optimizer("yes")
+    assert rebuilt.library == str(entry)
+    assert rebuilt.solve().success
+
+
+@NEEDS_GCC
+def test_a_foreign_library_under_the_entrys_name_is_refused(built, tmp_path):
+    # a real shared library, but of another function: it lacks the key's marker
+    generator = ca.CodeGenerator("foreign.c")
+    x = ca.SX.sym("x")
+    generator.add(ca.Function("nlp_hess_l", [x], [2 * x]))
+    source = generator.generate(str(tmp_path) + os.sep)
+    entry = _install(built)
+    subprocess.run(["gcc", "-fPIC", "-shared", source, "-o", str(entry)], check=True)
+    assert _optimizer("auto").library is None
+    assert not entry.exists()
+
+
+WRITER = textwrap.dedent(
+    """
+    import sys
+    from pacing import nlp_cache
+    from pacing.optimization import Collocation, IpoptSettings, PacingOptimizer
+    from pacing.problem import Event, Problem
+
+    optimizer = PacingOptimizer(
+        Problem(event=Event(distance_m=1000.0)),
+        Collocation(intervals=16, degree=1, time_intervals=4),
+        solver=IpoptSettings(compile="no"),
+    )
+    print(nlp_cache.build_library(optimizer.transcription.nlp))
+    """
+)
+
+
+@NEEDS_GCC
+def test_two_processes_building_the_same_entry(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(REPOSITORY)}
+    writers = [
+        subprocess.Popen([sys.executable, "-c", WRITER], env=env, stdout=subprocess.PIPE)
+        for _ in range(2)
+    ]
+    paths = [w.communicate(timeout=300)[0].decode().strip() for w in writers]
+    assert [w.returncode for w in writers] == [0, 0]
+    assert paths[0] == paths[1]
+    entries = nlp_cache.cache_entries()
+    assert [(e.path, e.complete) for e in entries] == [(paths[0], True)]  # nothing left over
+    optimizer = _optimizer("auto")
+    assert optimizer.library == paths[0] and optimizer.solve().success
+
+
+def test_no_gcc_falls_back_to_the_vm_with_one_warning(monkeypatch, tmp_path):
+    monkeypatch.setenv("PATH", str(tmp_path))  # a PATH with no gcc on it
+    with pytest.warns(RuntimeWarning, match=r"compiling the NLP failed \(no gcc on PATH\)"):
+        first = _optimizer("yes")
+    second = _optimizer("yes")  # remembered: no second warning (warnings are errors here)
+    assert first.library is None and second.library is None
+    assert nlp_cache.compile_unavailable() == "no gcc on PATH"
+    result = first.solve()
+    assert result.success and not result.solver.compiled
+
+
+@NEEDS_GCC
+def test_a_failing_compile_falls_back_to_the_vm(monkeypatch):
+    monkeypatch.setattr(nlp_cache, "COMPILER_FLAGS", ("-fno-such-option-at-all",))
+    with pytest.warns(RuntimeWarning, match=r"compiling the NLP failed \(gcc exited"):
+        optimizer = _optimizer("yes")
+    assert optimizer.library is None and optimizer.solve().success
+    assert nlp_cache.cache_entries() == []  # the build directory went with the failure
+
+
+@NEEDS_GCC
+def test_clear_removes_entries_and_leftovers(built):
+    entry = _install(built)
+    leftover = entry.parent / ".build-stopped"
+    leftover.mkdir()
+    assert sorted(e.complete for e in nlp_cache.cache_entries()) == [False, True]
+    assert nlp_cache.clear_cache() == 2
+    assert list(entry.parent.iterdir()) == []
