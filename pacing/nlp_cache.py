@@ -130,7 +130,7 @@ def _compiler() -> str | None:
     return shutil.which(COMPILER)
 
 
-def nlp_key(nlp: dict[str, ca.MX], compiler: str | None = None) -> str:
+def nlp_key(nlp: dict[str, ca.MX]) -> str:
     """The cache key of an NLP ``{"x", "p", "f", "g"}``: a SHA-256 in hex.
 
     It hashes the serialised graph ``(x, p) -> (f, g)``, so that any change of structure
@@ -140,6 +140,7 @@ def nlp_key(nlp: dict[str, ca.MX], compiler: str | None = None) -> str:
     """
     graph = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
     digest = hashlib.sha256(graph.serialize().encode())
+    compiler = _compiler()
     identity = _compiler_identity(compiler) if compiler else "no compiler"
     for part in (ca.__version__, identity, *COMPILER_FLAGS, sys.platform, platform.machine()):
         digest.update(b"\0" + part.encode())
@@ -266,7 +267,7 @@ def build_library(nlp: dict[str, ca.MX], key: str | None = None) -> str:
     compiler = _compiler()
     if compiler is None:
         raise RuntimeError(f"no {COMPILER} on PATH")
-    key = key or nlp_key(nlp, compiler)
+    key = key or nlp_key(nlp)
     final = _entry_path(key)
     os.makedirs(os.path.dirname(final), exist_ok=True)
     directory = tempfile.mkdtemp(prefix=".build-", dir=os.path.dirname(final))
@@ -303,7 +304,7 @@ def library_for(nlp: dict[str, ca.MX], mode: str = "auto") -> str | None:
     compiler = _compiler()
     if mode == "no" or (compiler is None and mode == "auto"):
         return None
-    key = nlp_key(nlp, compiler)
+    key = nlp_key(nlp)
     try:
         found = cached_library(key) if compiler else None
     except OSError:

@@ -164,22 +164,60 @@ def _current(problem: Problem, key: str) -> float:
 # Solving
 
 
+COMPILE_FROM_SCENARIOS = 40
+"""Optimisations from which a sweep compiles its NLP by default: the compile (about 5 s
+once per machine, then cached) pays for itself after about this many warm-started solves
+(benchmarks/README.md, "Compiled NLP")."""
+
 _OPTIMIZERS: list = []
 """Optimisers this process built, kept between chunks (and Dask tasks) for warm starts."""
 
 
-def _optimizer_for(problem: Problem):
-    from pacing.optimization import PacingOptimizer
+def _optimizer_for(problem: Problem, compile_mode: str = "auto"):
+    from pacing.optimization import IpoptSettings, PacingOptimizer
 
     for optimizer in _OPTIMIZERS:
+        if optimizer.settings.compile != compile_mode:
+            continue
         try:
             optimizer.check_compatible(problem)
         except ValueError:
             continue
         return optimizer
-    optimizer = PacingOptimizer(problem)
+    optimizer = PacingOptimizer(problem, solver=IpoptSettings(compile=compile_mode))
     _OPTIMIZERS.append(optimizer)
     return optimizer
+
+
+def _compile_mode(mode: str, power: PowerProfile | None, count: int) -> str:
+    """The optimisers' :class:`IpoptSettings` ``compile`` for a sweep of ``count`` scenarios.
+
+    ``"auto"`` compiles (once per machine, :mod:`pacing.nlp_cache`) from
+    :data:`COMPILE_FROM_SCENARIOS` optimisations on, where it pays; a replay solves nothing.
+    """
+    from pacing.nlp_cache import check_compile_mode
+
+    check_compile_mode("sweep: compile", mode)
+    if power is not None:
+        return "no"
+    if mode == "auto":
+        return "yes" if count >= COMPILE_FROM_SCENARIOS else "auto"
+    return mode
+
+
+def _prepared(problem: Problem, mode: str) -> str:
+    """Build the sweep's compiled NLP here, once, before the workers look for it.
+
+    Returns the mode for the workers: ``"auto"`` (use what is cached) if the compile could
+    not be done here, so that they do not each try and fail again.
+    """
+    if mode != "yes":
+        return mode
+    try:
+        optimizer = _optimizer_for(problem, mode)
+    except (ValueError, TypeError, ArithmeticError, RuntimeError):
+        return mode  # the base problem itself fails: its scenarios' rows will say why
+    return mode if optimizer.library is not None else "auto"
 
 
 def _row(index: int, values: Mapping[str, Any], splits: bool) -> dict[str, Any]:
@@ -190,7 +228,9 @@ def _row(index: int, values: Mapping[str, Any], splits: bool) -> dict[str, Any]:
     return row
 
 
-def _solve_one(base: Problem, values, power: PowerProfile | None, row: dict) -> None:
+def _solve_one(
+    base: Problem, values, power: PowerProfile | None, row: dict, compile_mode: str = "auto"
+) -> None:
     """Fill ``row`` with the outcome of one scenario; every failure is its status."""
     from pacing.simulation import simulate
 
@@ -198,7 +238,7 @@ def _solve_one(base: Problem, values, power: PowerProfile | None, row: dict) -> 
     for key, value in values.items():
         problem = with_value(problem, key, value)
     if power is None:
-        result = _optimizer_for(problem).solve(problem)
+        result = _optimizer_for(problem, compile_mode).solve(problem)
         row.update(status=result.solver.status, iterations=result.solver.iterations)
     else:
         result = simulate(problem, power)
@@ -215,11 +255,13 @@ def solve_chunk(
     chunk: Sequence[tuple[int, Mapping[str, Any]]],
     power: PowerProfile | None = None,
     splits: bool = False,
+    compile_mode: str = "auto",
 ) -> list[dict[str, Any]]:
     """Rows of the scenarios ``(index, values)`` of a chunk, solved in order in this process.
 
     What a worker runs: optimisers are kept in the process between calls, so each solve is
-    warm-started from the one before. A scenario the problem refuses (a value out of range)
+    warm-started from the one before; ``compile_mode`` is their :class:`IpoptSettings`
+    ``compile``. A scenario the problem refuses (a value out of range)
     or whose solve raises is a row with ``"invalid: ..."`` or ``"error: ..."`` as status.
     """
     import warnings
@@ -231,7 +273,7 @@ def solve_chunk(
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                _solve_one(base, values, power, row)
+                _solve_one(base, values, power, row, compile_mode)
         except (ValueError, TypeError) as exc:
             row["status"] = f"invalid: {exc}"
         except (ArithmeticError, RuntimeError) as exc:
@@ -259,17 +301,17 @@ def _solve_packed(args: tuple) -> list[dict[str, Any]]:
     return solve_chunk(*args)
 
 
-def _run_local(base, chunks, power, splits, workers) -> Iterable[list[dict]]:
+def _run_local(base, chunks, power, splits, mode, workers) -> Iterable[list[dict]]:
     if workers == 1:
         for chunk in chunks:
-            yield solve_chunk(base, chunk, power, splits)
+            yield solve_chunk(base, chunk, power, splits, mode)
         return
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
     pool = context.Pool(workers, initializer=_quiet_worker)
     try:
-        work = [(base, chunk, power, splits) for chunk in chunks]
+        work = [(base, chunk, power, splits, mode) for chunk in chunks]
         yield from pool.imap_unordered(_solve_packed, work)
         pool.close()
     finally:
@@ -277,7 +319,7 @@ def _run_local(base, chunks, power, splits, workers) -> Iterable[list[dict]]:
         pool.join()
 
 
-def _run_dask(base, chunks, power, splits, client) -> Iterable[list[dict]]:
+def _run_dask(base, chunks, power, splits, mode, client) -> Iterable[list[dict]]:
     from distributed import as_completed
 
     futures = client.map(
@@ -286,6 +328,7 @@ def _run_dask(base, chunks, power, splits, client) -> Iterable[list[dict]]:
         chunks,
         [power] * len(chunks),
         [splits] * len(chunks),
+        [mode] * len(chunks),
         pure=False,
     )
     for future in as_completed(futures):
@@ -303,6 +346,7 @@ def sweep(
     splits: bool = False,
     progress: Callable[[int, int], None] | None = None,
     as_frame: bool | None = None,
+    compile: str = "auto",
 ):
     """Optimise (or, with ``power``, replay) every scenario: one row each.
 
@@ -327,6 +371,11 @@ def sweep(
         ``progress(done, total)`` after each chunk.
     as_frame : bool, optional
         Return a pandas DataFrame (default: when pandas is installed), else a list of dicts.
+    compile : {"auto", "yes", "no"}
+        Evaluate the NLP as compiled code (:mod:`pacing.nlp_cache`), built here once before
+        the workers start (a Dask worker on another machine builds its own, once):
+        ``"auto"`` compiles from :data:`COMPILE_FROM_SCENARIOS` optimisations on, and below
+        that uses a cached library if there is one; ``"yes"`` always; ``"no"`` never.
 
     Returns
     -------
@@ -339,10 +388,11 @@ def sweep(
     todo = _scenarios(grid, scenarios)
     workers = _workers(workers, len(todo))
     chunks = _chunks(todo, workers)
+    mode = _prepared(problem, _compile_mode(compile, power, len(todo)))
     runs = (
-        _run_dask(problem, chunks, power, splits, client)
+        _run_dask(problem, chunks, power, splits, mode, client)
         if client is not None
-        else _run_local(problem, chunks, power, splits, workers)
+        else _run_local(problem, chunks, power, splits, mode, workers)
     )
     rows: list[dict] = []
     for done in runs:

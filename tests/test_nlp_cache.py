@@ -44,7 +44,7 @@ def built(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv(nlp_cache.CACHE_ENV, str(directory))
         nlp = _optimizer("no").transcription.nlp
-        key = nlp_cache.nlp_key(nlp, shutil.which("gcc"))
+        key = nlp_cache.nlp_key(nlp)
         return Path(nlp_cache.build_library(nlp, key)), key
 
 
@@ -74,13 +74,12 @@ def test_bad_compile_mode_is_one_line():
 
 
 def test_the_key_follows_structure_not_parameters():
-    gcc = shutil.which("gcc")
     base = _optimizer("no").transcription.nlp
     other_cda = _optimizer("no", with_value(PROBLEM, "rider.cda_m2", 0.25)).transcription.nlp
     other_mesh = PacingOptimizer(PROBLEM, Collocation(intervals=16, degree=2, time_intervals=4),
                                  solver=IpoptSettings(compile="no")).transcription.nlp  # fmt: skip
-    assert nlp_cache.nlp_key(base, gcc) == nlp_cache.nlp_key(other_cda, gcc)
-    assert nlp_cache.nlp_key(base, gcc) != nlp_cache.nlp_key(other_mesh, gcc)
+    assert nlp_cache.nlp_key(base) == nlp_cache.nlp_key(other_cda)
+    assert nlp_cache.nlp_key(base) != nlp_cache.nlp_key(other_mesh)
 
 
 @NEEDS_GCC

@@ -24,6 +24,7 @@ from typing import NoReturn
 
 from pacing import __version__
 from pacing.cli import (
+    cache,
     calibrate,
     compare,
     cp,
@@ -57,6 +58,7 @@ COMMANDS = (
     calibrate,
     cp,
     export,
+    cache,
 )
 """Sub-command modules, in the order ``pacing --help`` lists them."""
 

@@ -25,6 +25,7 @@ DEGREES = (1, 9)
 """Range of ``--degree``: :class:`pacing.collocation.Collocation`'s ``degree``."""
 ITERATIONS = (1, 100000)
 """Range of ``--max-iterations``: :class:`pacing.optimization.IpoptSettings`'s limit."""
+AUTO_HELP = "auto (default): if it is cached, else the VM"
 
 
 def run(args) -> int:
@@ -55,7 +56,8 @@ def _settings(args):
     settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}
     method = Collocation(**{k: v for k, v in settings.items() if v is not None})
     ipopt = IpoptSettings(
-        **({} if args.max_iterations is None else {"max_iterations": args.max_iterations})
+        compile=args.compile,
+        **({} if args.max_iterations is None else {"max_iterations": args.max_iterations}),
     )
     return method, ipopt
 
@@ -219,7 +221,7 @@ def _print_summary(result) -> None:
     sol = result.solver
     print(
         f"  solver: {sol.status}, {sol.iterations} iterations, build {sol.build_s:.2f} s, "
-        f"solve {sol.solve_s:.2f} s"
+        f"solve {sol.solve_s:.2f} s" + (" (compiled NLP)" if sol.compiled else "")
     )
     for note in result.warnings:
         print(f"  warning: {note}")
@@ -255,10 +257,8 @@ def _write_outputs(args, result) -> None:
     )
 
 
-def register(sub) -> None:
-    """Add the sub-command to the ``pacing`` command's subparsers."""
-    p = sub.add_parser("optimize", help="find the fastest pacing and print the lap schedule")
-    add_problem_options(p)
+def add_mesh_options(p: argparse.ArgumentParser) -> None:
+    """Add ``--intervals``, ``--degree`` and ``--scheme`` (:class:`Collocation`'s)."""
     p.add_argument(
         "--intervals",
         type=integer_in(*INTERVALS, "collocation intervals"),
@@ -272,12 +272,31 @@ def register(sub) -> None:
         help=f"collocation points per interval, {DEGREES[0]} to {DEGREES[1]} (3)",
     )
     p.add_argument("--scheme", choices=("radau", "legendre"), help="collocation points (radau)")
+
+
+def add_compile_option(p: argparse.ArgumentParser, auto: str = AUTO_HELP) -> None:
+    """Add ``--compile {auto,yes,no}`` (:class:`IpoptSettings`'s ``compile``)."""
+    p.add_argument(
+        "--compile",
+        choices=("auto", "yes", "no"),
+        default="auto",
+        help=f"evaluate the NLP as compiled code from the cache: {auto}; yes: compile it on a "
+        "miss (seconds, once; see pacing cache); no: CasADi's VM",
+    )
+
+
+def register(sub) -> None:
+    """Add the sub-command to the ``pacing`` command's subparsers."""
+    p = sub.add_parser("optimize", help="find the fastest pacing and print the lap schedule")
+    add_problem_options(p)
+    add_mesh_options(p)
     p.add_argument(
         "--max-iterations",
         type=integer_in(*ITERATIONS, "IPOPT iterations"),
         metavar="N",
         help=f"IPOPT iteration limit, {ITERATIONS[0]} to {ITERATIONS[1]} (1000)",
     )
+    add_compile_option(p)
     add_output_options(
         p,
         json="write the result as JSON",

@@ -16,6 +16,7 @@ from pacing.cli._common import (
     read_power,
     write_outputs,
 )
+from pacing.cli.optimize import add_compile_option
 
 SHOWN_ROWS = 20
 """Rows printed in full; a longer sweep prints its first and last ten."""
@@ -115,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             progress=_progress(),
             as_frame=False,
+            compile=args.compile,
         )
     finally:
         if client is not None:
@@ -243,6 +245,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scheduler",
         metavar="tcp://HOST:PORT",
         help="run on this Dask distributed scheduler (pip install 'pacing[dask]')",
+    )
+    add_compile_option(
+        p, "auto (default): compile for a sweep long enough to repay it, else if cached"
     )
     add_output_options(
         p,
