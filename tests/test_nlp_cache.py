@@ -216,3 +216,71 @@ def test_clear_removes_entries_and_leftovers(built):
     assert sorted(e.complete for e in nlp_cache.cache_entries()) == [False, True]
     assert nlp_cache.clear_cache() == 2
     assert list(entry.parent.iterdir()) == []
+
+
+def test_sweep_compile_modes():
+    from pacing.sweeps import COMPILE_FROM_SCENARIOS, _compile_mode
+
+    assert _compile_mode("auto", None, COMPILE_FROM_SCENARIOS) == "yes"
+    assert _compile_mode("auto", None, COMPILE_FROM_SCENARIOS - 1) == "auto"  # cached or VM
+    assert _compile_mode("yes", None, 1) == "yes" and _compile_mode("no", None, 10**4) == "no"
+    assert _compile_mode("yes", object(), 10**4) == "no"  # a replay solves no NLP
+    with pytest.raises(ValueError, match=r"^sweep: compile must be 'auto', 'yes' or 'no'"):
+        _compile_mode("always", None, 1)
+
+
+@NEEDS_GCC
+def test_a_compiled_sweep_reuses_one_nlp_and_matches_the_vm(monkeypatch):
+    from pacing import sweeps
+
+    monkeypatch.setattr(sweeps, "_OPTIMIZERS", [])
+    grid = {"rider.cda_m2": [0.20, 0.22, 0.24]}
+    compiled = sweeps.sweep(PROBLEM, grid, workers=1, as_frame=False, compile="yes")
+    libraries = {o.library for o in sweeps._OPTIMIZERS}
+    assert len(libraries) == 1 and None not in libraries  # one optimiser, compiled, built once
+    assert len(nlp_cache.cache_entries()) == 1
+    vm = sweeps.sweep(PROBLEM, grid, workers=1, as_frame=False, compile="no")
+    assert all(row["success"] for row in compiled + vm)
+    assert [r["finish_time_s"] for r in compiled] == pytest.approx(
+        [r["finish_time_s"] for r in vm], rel=1e-8
+    )
+
+
+def _pacing(capsys, *argv):
+    from pacing.cli import main
+
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+COARSE_ARGS = ("--set", "event.distance_m=1000", "--intervals", "16", "--degree", "1")
+
+
+def test_cli_cache_show_and_clear_an_empty_cache(capsys, tmp_path):
+    status, out, err = _pacing(capsys, "cache", "show")
+    assert status == 0 and err == ""
+    assert f"cache directory: {tmp_path / 'cache'}" in out and "0 entries, 0.0 MB" in out
+    status, out, _ = _pacing(capsys, "cache", "clear")
+    assert status == 0 and "removed 0 entries" in out
+
+
+def test_cli_cache_build_without_gcc_fails_in_one_line(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    status, _, err = _pacing(capsys, "cache", "build", *COARSE_ARGS)
+    assert status == 1
+    assert err.strip() == "pacing: error: compiling the NLP failed: no gcc on PATH"
+
+
+@NEEDS_GCC
+def test_cli_cache_build_then_optimize_uses_it(capsys):
+    status, out, err = _pacing(capsys, "cache", "build", *COARSE_ARGS)
+    assert status == 0 and out.startswith("compiled in ") and err == ""
+    status, out, _ = _pacing(capsys, "cache", "build", *COARSE_ARGS)
+    assert status == 0 and out.startswith("already cached: ")
+    status, out, _ = _pacing(capsys, "cache", "show")
+    assert "1 entry, " in out
+    status, out, _ = _pacing(capsys, "optimize", *COARSE_ARGS)  # --compile auto: a hit
+    assert status == 0 and "(compiled NLP)" in out
+    status, out, _ = _pacing(capsys, "optimize", *COARSE_ARGS, "--compile", "no")
+    assert status == 0 and "Solve_Succeeded" in out and "(compiled NLP)" not in out
