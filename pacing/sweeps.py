@@ -164,10 +164,11 @@ def _current(problem: Problem, key: str) -> float:
 # Solving
 
 
-COMPILE_FROM_SCENARIOS = 40
-"""Optimisations from which a sweep compiles its NLP by default: the compile (about 5 s
-once per machine, then cached) pays for itself after about this many warm-started solves
-(benchmarks/README.md, "Compiled NLP")."""
+COMPILE_PER_WORKER = 20
+"""Optimisations per worker from which a sweep compiles its NLP by default. The compile
+(about 7 s of wall time, once per machine, then cached) saves about 0.35 s of each solve of
+the default problem (27 warm-started iterations at 6 ms instead of 19 ms): it pays after
+about 20 solves a worker (benchmarks/README.md, "Compiled NLP")."""
 
 _OPTIMIZERS: list = []
 """Optimisers this process built, kept between chunks (and Dask tasks) for warm starts."""
@@ -189,11 +190,12 @@ def _optimizer_for(problem: Problem, compile_mode: str = "auto"):
     return optimizer
 
 
-def _compile_mode(mode: str, power: PowerProfile | None, count: int) -> str:
-    """The optimisers' :class:`IpoptSettings` ``compile`` for a sweep of ``count`` scenarios.
+def _compile_mode(mode: str, power: PowerProfile | None, count: int, workers: int) -> str:
+    """The optimisers' :class:`IpoptSettings` ``compile`` for ``count`` scenarios.
 
     ``"auto"`` compiles (once per machine, :mod:`pacing.nlp_cache`) from
-    :data:`COMPILE_FROM_SCENARIOS` optimisations on, where it pays; a replay solves nothing.
+    :data:`COMPILE_PER_WORKER` optimisations per worker on, where it pays; a replay solves
+    nothing.
     """
     from pacing.nlp_cache import check_compile_mode
 
@@ -201,7 +203,7 @@ def _compile_mode(mode: str, power: PowerProfile | None, count: int) -> str:
     if power is not None:
         return "no"
     if mode == "auto":
-        return "yes" if count >= COMPILE_FROM_SCENARIOS else "auto"
+        return "yes" if count >= COMPILE_PER_WORKER * max(1, workers) else "auto"
     return mode
 
 
@@ -374,8 +376,8 @@ def sweep(
     compile : {"auto", "yes", "no"}
         Evaluate the NLP as compiled code (:mod:`pacing.nlp_cache`), built here once before
         the workers start (a Dask worker on another machine builds its own, once):
-        ``"auto"`` compiles from :data:`COMPILE_FROM_SCENARIOS` optimisations on, and below
-        that uses a cached library if there is one; ``"yes"`` always; ``"no"`` never.
+        ``"auto"`` compiles from :data:`COMPILE_PER_WORKER` optimisations per worker on, and
+        below that uses a cached library if there is one; ``"yes"`` always; ``"no"`` never.
 
     Returns
     -------
@@ -388,7 +390,8 @@ def sweep(
     todo = _scenarios(grid, scenarios)
     workers = _workers(workers, len(todo))
     chunks = _chunks(todo, workers)
-    mode = _prepared(problem, _compile_mode(compile, power, len(todo)))
+    cores = workers if client is None else sum(client.nthreads().values())
+    mode = _prepared(problem, _compile_mode(compile, power, len(todo), cores))
     runs = (
         _run_dask(problem, chunks, power, splits, mode, client)
         if client is not None

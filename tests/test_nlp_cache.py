@@ -219,14 +219,15 @@ def test_clear_removes_entries_and_leftovers(built):
 
 
 def test_sweep_compile_modes():
-    from pacing.sweeps import COMPILE_FROM_SCENARIOS, _compile_mode
+    from pacing.sweeps import COMPILE_PER_WORKER, _compile_mode
 
-    assert _compile_mode("auto", None, COMPILE_FROM_SCENARIOS) == "yes"
-    assert _compile_mode("auto", None, COMPILE_FROM_SCENARIOS - 1) == "auto"  # cached or VM
-    assert _compile_mode("yes", None, 1) == "yes" and _compile_mode("no", None, 10**4) == "no"
-    assert _compile_mode("yes", object(), 10**4) == "no"  # a replay solves no NLP
+    enough = 2 * COMPILE_PER_WORKER
+    assert _compile_mode("auto", None, enough, 2) == "yes"
+    assert _compile_mode("auto", None, enough - 1, 2) == "auto"  # cached, else the VM
+    assert _compile_mode("yes", None, 1, 2) == "yes" and _compile_mode("no", None, 10**4, 1) == "no"
+    assert _compile_mode("yes", object(), 10**4, 1) == "no"  # a replay solves no NLP
     with pytest.raises(ValueError, match=r"^sweep: compile must be 'auto', 'yes' or 'no'"):
-        _compile_mode("always", None, 1)
+        _compile_mode("always", None, 1, 1)
 
 
 @NEEDS_GCC
