@@ -349,9 +349,13 @@ def cache_entries() -> list[CacheEntry]:
     for name in sorted(os.listdir(directory)):
         path = os.path.join(directory, name)
         complete = name.startswith("nlp-") and name.endswith(SUFFIX)
-        if complete or name.startswith(".build-"):
+        if not (complete or name.startswith(".build-")):
+            continue
+        try:
             status = os.stat(path)
-            found.append(CacheEntry(path, status.st_size, status.st_mtime, complete))
+        except OSError:  # removed by another process meanwhile
+            continue
+        found.append(CacheEntry(path, status.st_size, status.st_mtime, complete))
     return sorted(found, key=lambda entry: entry.modified)
 
 

@@ -189,7 +189,10 @@ class PacingOptimizer:
     Building (statement, transcription, IPOPT set-up) is done once; :meth:`solve` can then be
     called for problems that differ in any model parameter (mass, CdA, air, CP, W', gear,
     geometry), warm-started from the previous solution. A problem whose statement has another
-    structure (another event distance or lap length, say) needs a new optimiser.
+    structure (another event distance or lap length, say) needs a new optimiser. The NLP is
+    evaluated by CasADi's virtual machine or, with :class:`IpoptSettings` ``compile``, by a
+    compiled library from the on-disk cache (:mod:`pacing.nlp_cache`) that serves every
+    parameter value alike.
     """
 
     def __init__(

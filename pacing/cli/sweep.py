@@ -194,6 +194,24 @@ def _write(args, rows, keys, summary) -> None:
     )
 
 
+def _add_where_options(p: argparse.ArgumentParser) -> None:
+    """Add ``--workers``, ``--scheduler`` and ``--compile``: where and how the solves run."""
+    p.add_argument(
+        "--workers",
+        metavar="N",
+        type=integer_in(1, 256, "worker processes"),
+        help="local worker processes (default: the cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run on this Dask distributed scheduler (pip install 'pacing[dask]')",
+    )
+    add_compile_option(
+        p, "auto (default): compile for a sweep long enough to repay it, else if cached"
+    )
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the sub-command to the ``pacing`` command's subparsers."""
     p = sub.add_parser(
@@ -235,20 +253,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="with --sample: the random seed (0)",
     )
     add_power_options(p, "replay this power file in each scenario instead of optimising")
-    p.add_argument(
-        "--workers",
-        metavar="N",
-        type=integer_in(1, 256, "worker processes"),
-        help="local worker processes (default: the cores)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="tcp://HOST:PORT",
-        help="run on this Dask distributed scheduler (pip install 'pacing[dask]')",
-    )
-    add_compile_option(
-        p, "auto (default): compile for a sweep long enough to repay it, else if cached"
-    )
+    _add_where_options(p)
     add_output_options(
         p,
         json="write every row (and the spread) as JSON",
