@@ -304,17 +304,18 @@ def library_for(nlp: dict[str, ca.MX], mode: str = "auto") -> str | None:
     compiler = _compiler()
     if mode == "no" or (compiler is None and mode == "auto"):
         return None
-    key = nlp_key(nlp)
+    key, found = None, None
     try:
+        key = nlp_key(nlp)
         found = cached_library(key) if compiler else None
-    except OSError:
-        found = None
+    except (RuntimeError, OSError):  # a graph CasADi cannot serialise, an unreadable cache
+        pass
     if found or mode == "auto" or _UNAVAILABLE:
         return found
     try:
         return build_library(nlp, key)
     except (RuntimeError, OSError) as exc:
-        _UNAVAILABLE.append(str(exc) if compiler else f"no {COMPILER} on PATH")
+        _UNAVAILABLE.append(str(exc))
         warnings.warn(
             f"compiling the NLP failed ({_UNAVAILABLE[0]}); this process solves in CasADi's "
             "virtual machine (the same optimum, slower)",

@@ -199,6 +199,18 @@ def test_no_gcc_falls_back_to_the_vm_with_one_warning(monkeypatch, tmp_path):
     assert result.success and not result.solver.compiled
 
 
+def test_an_nlp_that_cannot_be_keyed_runs_in_the_vm(monkeypatch):
+    # e.g. a graph holding a Python callback, which CasADi cannot serialise
+    def refuse(nlp):
+        raise RuntimeError("cannot serialise a callback")
+
+    monkeypatch.setattr(nlp_cache, "nlp_key", refuse)
+    assert _optimizer("auto").library is None  # quietly: auto never compiles
+    with pytest.warns(RuntimeWarning, match=r"failed \(cannot serialise a callback\)"):
+        optimizer = _optimizer("yes")
+    assert optimizer.library is None and optimizer.solve().success
+
+
 @NEEDS_GCC
 def test_a_failing_compile_falls_back_to_the_vm(monkeypatch):
     monkeypatch.setattr(nlp_cache, "COMPILER_FLAGS", ("-fno-such-option-at-all",))
