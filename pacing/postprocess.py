@@ -90,6 +90,7 @@ def series_of(
     """
     n = end["k"] + 1  # grid points before the end sample
     rec = np.hstack([grid.rec[:, :n], end["rec"][:, None]])
+    rec.setflags(write=False)  # its rows become series: read-only views, not copies
     t = np.append(grid.t[:n], end["t"])
     s = np.append(grid.s[:n], end["s"])
     series = {
@@ -115,10 +116,20 @@ def series_of(
     )
     series["w_prime_balance_j"] = differential.balance_j
     series["w_prime_balance_integral_j"] = integral.balance_j
-    check_finite(series)
+    check_finite({name: series[name] for name in _CHECKED_AFTER_W_PRIME})
     series["region"] = problem.velodrome.region(s).astype(int)
     return {name: _read_only(series[name]) for name in SERIES_NAMES}, differential, integral, notes
 
+
+_CHECKED_AFTER_W_PRIME = (
+    "time_s",
+    "power_requested_w",
+    "speed_com_mps",
+    "w_prime_balance_j",
+    "w_prime_balance_integral_j",
+)
+"""The series :func:`check_finite` looks at again once the W' balances are added: those two
+and the ones its message quotes (the others were checked before)."""
 
 MAX_SPEED_MPS = 100.0
 """Highest speed a simulation may reach [m/s] (360 km/h, some four times the fastest track
@@ -131,6 +142,11 @@ def check_finite(series: Mapping[str, np.ndarray]) -> None:
     A centre-of-mass speed over :data:`MAX_SPEED_MPS` counts as not finite.
     """
     speed = np.asarray(series["speed_com_mps"])
+    # A sum is finite when every term is (and may overflow when they are: then look closer).
+    if np.max(speed) <= MAX_SPEED_MPS and all(
+        math.isfinite(np.sum(values)) for values in series.values()
+    ):
+        return
     for name, values in series.items():
         bad = ~np.isfinite(values)
         if name == "speed_com_mps":
@@ -310,9 +326,9 @@ def clipping(series: Mapping[str, np.ndarray], dt: float) -> tuple[float, float,
 
 
 def _read_only(values: np.ndarray) -> np.ndarray:
-    array = np.array(values)
-    array.setflags(write=False)
-    return array
+    """``values`` made read-only in place: :func:`series_of` builds every series afresh."""
+    values.setflags(write=False)
+    return values
 
 
 def w_prime_minimum(balance: WPrimeBalance, distance: np.ndarray) -> WPrimeMinimum:
