@@ -68,7 +68,7 @@ _EXPORTS = {
     "optimize_team": "pacing.team_search",
     "TeamSearch": "pacing.team_search",
     "simulate_team": "pacing.team_simulation",
-    "plan_from_schedule": "pacing.team_simulation",
+    "plan_from_laps": "pacing.team_schedule",
     "replay_optimum": "pacing.team_simulation",
     "TeamSimulation": "pacing.team_simulation",
     "team_sensitivities": "pacing.team_sensitivity",
@@ -112,7 +112,7 @@ __all__ = [
     "optimize_team",
     "optimize_team_plan",
     "plan_for_target",
-    "plan_from_schedule",
+    "plan_from_laps",
     "read_power_file",
     "replay_optimum",
     "sensitivities",
@@ -147,7 +147,7 @@ if TYPE_CHECKING:
     from pacing.team_sensitivity import TeamSensitivity, team_sensitivities
     from pacing.team_simulation import (
         TeamSimulation,
-        plan_from_schedule,
+        plan_from_laps,
         replay_optimum,
         simulate_team,
     )

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from pacing.problem import Problem, check_problem
 from pacing.team import TurnPlan, change_points, segment_edges
 
 __all__ = ["AMBIGUOUS_LAPS", "TurnRow", "plan_from_laps", "plan_laps"]
@@ -73,7 +74,9 @@ def _order(names: Sequence[str], leaders: Sequence[str]) -> tuple[int, ...]:
     return tuple(names.index(n) for n in [*first, *(n for n in names if n not in first)])
 
 
-def plan_from_laps(problem, turns: Sequence[TurnRow], where: str = "turn plan") -> TurnPlan:
+def plan_from_laps(
+    problem: Problem, turns: Sequence[TurnRow], where: str = "turn plan"
+) -> TurnPlan:
     """The :class:`TurnPlan` of a coach's schedule of turns in laps.
 
     Parameters
@@ -95,6 +98,7 @@ def plan_from_laps(problem, turns: Sequence[TurnRow], where: str = "turn plan") 
         ending at one point, turns that do not reach the finish, a leader out of rotation,
         more than one pull-off or a plan the squad cannot finish.
     """
+    check_problem("plan_from_laps", problem)
     team = problem.team
     if team is None:
         raise ValueError(f"{where}: problem {problem.name!r} has no [team] (not a team pursuit)")
@@ -126,7 +130,7 @@ def plan_from_laps(problem, turns: Sequence[TurnRow], where: str = "turn plan") 
     return plan
 
 
-def plan_laps(problem, plan: TurnPlan) -> list[tuple[str, float, float]]:
+def plan_laps(problem: Problem, plan: TurnPlan) -> list[tuple[str, float, float]]:
     """Each turn of ``plan`` as ``(leader, from [laps], to [laps])`` from the start."""
     edges = segment_edges(problem) / problem.velodrome.lap_length_m
     ends = np.cumsum(plan.turns)

@@ -42,7 +42,7 @@ from pacing.team_result import (
     team_document,
 )
 
-__all__ = ["TAU_S", "TeamSimulation", "plan_from_schedule", "replay_optimum", "simulate_team"]
+__all__ = ["TAU_S", "TeamSimulation", "replay_optimum", "simulate_team"]
 
 TAU_S = 1.0
 """Time constant of the speed-following acceleration [s]."""
@@ -68,56 +68,6 @@ class TeamSimulation(Ride):
     def to_dict(self) -> dict:
         """:meth:`pacing.ride.Ride.to_dict` with the ``team`` block (``team_document``)."""
         return {**super().to_dict(), "team": team_document(self)}
-
-
-def plan_from_schedule(
-    problem: Problem,
-    leaders: Sequence[str],
-    ends_m: Sequence[float],
-    pull_off: str | None = None,
-) -> TurnPlan:
-    """A :class:`TurnPlan` from a coach's schedule: who leads each turn and where it ends.
-
-    Parameters
-    ----------
-    problem : Problem
-        The squad and race.
-    leaders : sequence of str
-        The leader of each turn, by name; they must follow the rotation (each leader swings
-        to the back), the pull-off rider leaving it after their last turn.
-    ends_m : sequence of float
-        Race distance where each turn ends [m], the last the finish; each is taken to the
-        nearest bend exit (:func:`pacing.team.change_points`).
-    pull_off : str, optional
-        The rider who pulls off (after their last turn); None if nobody does.
-    """
-    check_problem("plan_from_schedule", problem)
-    team, layout = problem.team, team_layout(problem)
-    if len(leaders) != len(ends_m) or not leaders:
-        raise ValueError("plan_from_schedule: give one end distance per turn's leader")
-    edges = np.array(layout.edges)
-    cuts = [int(np.argmin(np.abs(edges - e))) for e in ends_m]
-    if cuts[-1] != layout.segments or np.any(np.diff([0, *cuts]) < 1):
-        raise ValueError(
-            f"plan_from_schedule: turn ends {list(ends_m)} must increase from bend exit to bend "
-            f"exit up to the finish ({edges[-1]:g} m)"
-        )
-    names = [team.index(n) for n in leaders]
-    first_seen = list(dict.fromkeys(names))
-    order = tuple(first_seen + [i for i in range(len(team.riders)) if i not in first_seen])
-    turns = tuple(int(k) for k in np.diff([0, *cuts]))
-    off = None
-    if pull_off is not None:
-        rider = team.index(pull_off)
-        off = max(k for k, i in enumerate(names) if i == rider)
-    plan = TurnPlan(order, turns, off)
-    if list(plan.leaders()) != names:
-        raise ValueError(
-            f"plan_from_schedule: leaders {list(leaders)} do not follow the rotation of order "
-            f"{[team.names[i] for i in order]} (expected "
-            f"{[team.names[i] for i in plan.leaders()]})"
-        )
-    return plan
 
 
 def _rhs_function(layout):
@@ -244,7 +194,8 @@ def simulate_team(
     problem : Problem
         The squad and race.
     plan : TurnPlan
-        Order, turns and pull-off (:func:`plan_from_schedule` builds one from a schedule).
+        Order, turns and pull-off (:func:`pacing.team_schedule.plan_from_laps` builds one from
+        a coach's schedule in laps).
     speed_kmh : float, optional
         A steady target wheel speed [km/h].
     half_lap_times_s : sequence of float, optional

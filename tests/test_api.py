@@ -149,8 +149,8 @@ FIRST_ARGUMENT = {
                       "pacing.problem.Problem"),
     "simulate_team": (lambda bad: pacing.simulate_team(bad, pacing.TurnPlan((0, 1), (3,))),
                       "simulate_team: problem must be a pacing.problem.Problem"),
-    "plan_from_schedule": (lambda bad: pacing.plan_from_schedule(bad, ["A"], [4000.0]),
-                           "plan_from_schedule: problem must be a pacing.problem.Problem"),
+    "plan_from_laps": (lambda bad: pacing.plan_from_laps(bad, [("A", 16, False)]),
+                       "plan_from_laps: problem must be a pacing.problem.Problem"),
     "replay_optimum": (pacing.replay_optimum, "replay_optimum: ride must be a pacing.TeamPacing"),
     "team_sensitivities": (pacing.team_sensitivities, "team_sensitivities: ride must be a "
                            "pacing.TeamPacing"),

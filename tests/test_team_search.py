@@ -10,9 +10,10 @@ from pacing.collocation import Collocation
 from pacing.optimization import IpoptSettings
 from pacing.team import Team, TurnPlan
 from pacing.team_optimization import TeamOptimizer, default_plan, with_drafting
+from pacing.team_schedule import plan_from_laps
 from pacing.team_search import change_moves, first_order_gain, optimize_team
 from pacing.team_sensitivity import team_sensitivities
-from pacing.team_simulation import plan_from_schedule, replay_optimum, simulate_team
+from pacing.team_simulation import replay_optimum, simulate_team
 
 FAST = IpoptSettings()
 MESH = Collocation(intervals=16)
@@ -36,11 +37,9 @@ def test_replay_of_the_optimum_finishes_within_five_hundredths(short):
 
 def test_a_coach_schedule_is_checked_against_each_rider_w_prime(short):
     problem, _, ride = short
-    plan = plan_from_schedule(
-        problem,
-        ["A", "B", "C", "D", "A", "B", "C", "A"],
-        [355.6, 605.6, 855.6, 1105.6, 1355.6, 1605.6, 1855.6, 2000.0],
-        pull_off="D",
+    laps = [1.5, 1, 1, 1, 1, 1, 1, 0.5]  # ends at bend exits 1.42, 2.42, ... laps; 8 laps
+    plan = plan_from_laps(
+        problem, [(n, k, i == 3) for i, (n, k) in enumerate(zip("ABCDABCA", laps, strict=True))]
     )
     assert plan == TurnPlan((0, 1, 2, 3), (3, 2, 2, 2, 2, 2, 2, 2), pull_off=3)
     easy = simulate_team(problem, plan, speed_kmh=50.0)
@@ -54,8 +53,8 @@ def test_a_coach_schedule_is_checked_against_each_rider_w_prime(short):
 
 def test_schedule_that_breaks_the_rotation_is_refused(short):
     problem, _, _ = short
-    with pytest.raises(ValueError, match="do not follow the rotation"):
-        plan_from_schedule(problem, ["A", "B", "A"], [355.6, 605.6, 2000.0])
+    with pytest.raises(ValueError, match="turn 3: A cannot lead; in rotation the line is C"):
+        plan_from_laps(problem, [("A", 1.5, False), ("B", 1, False), ("A", 5.5, False)])
     with pytest.raises(ValueError, match="exactly one of"):
         simulate_team(problem, default_plan(problem))
 
