@@ -2,14 +2,17 @@
 
 :func:`simulate_team` rides a :class:`pacing.team.TurnPlan` with one of three targets:
 
-- ``speed_kmh``: a steady wheel speed (reached from the start at the riders' limits);
+- ``speed_kmh``: a steady speed, the lap's mean wheel speed (reached from the start at the
+  riders' limits);
 - ``half_lap_times_s``: a target time for every half lap (the speed of each half lap's
   target; the first, from the standing start, is ridden at the riders' limits up to the
   second's speed);
 - ``leader_power``: the leader's power against time, ``(time_s, power_w)`` (an optimum's,
   :func:`replay_optimum`, or a power plan).
 
-The team's acceleration follows the target: for a speed, ``(v_target - v_wheel) / TAU_S``;
+The team's acceleration follows the target: for a speed, ``(V - v) / TAU_S`` with ``v`` the
+team's centre-of-mass speed and ``V`` the even one that rides the target's mean wheel speed
+(:func:`com_speed`: the riders hold an even effort through the bends);
 for a power, the acceleration at which the leader's pedal force is the commanded one. It is
 held within what every rider still in the race can give (no rider over their pedalling
 limit at their cadence, none below zero), so a target faster than the riders can ride is
@@ -25,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pacing import physics, velodrome
 from pacing._arguments import check_type
 from pacing.model import PARAMETER_NAMES, build_model
 from pacing.ocp import W_SCALE
@@ -93,13 +97,35 @@ def _rhs_function(layout):
     a_min = ca.mmax(-f0 / slope - (1 - present) * big)
     force_cmd = ca.if_else(y[1] < REST_MPS, ca.dot(lead, f_lim), p_cmd / ca.fmax(y[1], REST_MPS))
     a_power = (force_cmd - ca.dot(lead, f0)) / ca.dot(lead, slope)
-    a_speed = (v_target - v_wheel) / TAU_S
+    a_speed = (v_target - y[1]) / TAU_S  # the centre of mass's: even power through the bends
     a = ca.fmin(ca.fmax(ca.if_else(mode > 0.5, a_speed, a_power), a_min), a_max)
     _, power, _, _, rate, _ = quantities(y[1], y[2:], a, trk, p)
     ydot = ca.vertcat(v_wheel / trk[-1], a, present * rate / W_SCALE)
     return ca.Function(
         "team_rhs", [y, p, lead, mode, v_target, p_cmd], [ydot, a, present * power, v_wheel]
     )
+
+
+def com_speed(problem: Problem, wheel_speed: float, points: int = 400) -> float:
+    """The steady centre-of-mass speed whose mean wheel speed over a lap is ``wheel_speed``.
+
+    Riders hold an even effort, so their centre of mass keeps an even speed while the wheels,
+    on the longer line, run faster through the bends (eq. 11). A lap at a wheel speed ``u``
+    takes ``L / u``; at an even centre-of-mass speed ``V`` it takes ``(1/V) * integral of
+    ds / r(s)`` with ``r`` the wheel-to-centre-of-mass ratio at ``V``, so ``V = u * mean(1/r)``,
+    solved by a few fixed-point steps (the lean, hence ``r``, depends on ``V``) for the
+    reference rider's centre-of-mass height [m/s].
+    """
+    v = problem.velodrome
+    s = (np.arange(points) + 0.5) * v.lap_length_m / points
+    kappa = velodrome.curvature(s, v.lap_length_m, v.bend_radius_m, v.transition_length_m)
+    height, speed = problem.rider.com_height_m, wheel_speed
+    for _ in range(4):
+        alpha = physics.tipping_angle(speed, kappa, height)
+        speed = wheel_speed * float(
+            np.mean(1 / physics.wheel_to_com_distance_ratio(kappa, alpha, height))
+        )
+    return speed
 
 
 class _Command:
@@ -117,7 +143,8 @@ class _Command:
         if speed_kmh is not None:
             if not 10 <= speed_kmh <= 90:
                 raise ValueError(f"simulate_team: speed_kmh must be in [10, 90], got {speed_kmh!r}")
-            self.speed = lambda s: speed_kmh / 3.6
+            steady = com_speed(problem, speed_kmh / 3.6)
+            self.speed = lambda s: steady
         elif half_lap_times_s is not None:
             times = np.asarray(half_lap_times_s, dtype=float)
             count = int(np.ceil(problem.event.distance_m / half - 1e-9))
@@ -126,7 +153,7 @@ class _Command:
                     f"simulate_team: half_lap_times_s must give {count} positive times (one per "
                     f"half lap), got {times.size}"
                 )
-            speeds = half / times
+            speeds = np.array([com_speed(problem, half / t) for t in times])
             speeds[0] = speeds[1] if speeds.size > 1 else speeds[0]
             self.speed = lambda s: speeds[min(int(s // half), speeds.size - 1)]
         else:
@@ -135,7 +162,7 @@ class _Command:
             self.power = (dist, power)
 
     def __call__(self, s: float) -> tuple[float, float]:
-        """(target wheel speed [m/s], leader power [W]) at race distance ``s``."""
+        """(target centre-of-mass speed [m/s], leader power [W]) at race distance ``s``."""
         if self.power is None:
             return float(self.speed(s)), 0.0
         dist, power = self.power

@@ -126,3 +126,28 @@ def test_bad_csv_files_are_named(team, tmp_path, text, message):
 def test_missing_file(team, tmp_path):
     with pytest.raises(ValueError, match=r"nope.csv: no such file"):
         read_turn_plan(tmp_path / "nope.csv", team)
+
+
+def test_even_centre_of_mass_speed_rides_the_lap_at_the_mean_wheel_speed(team):
+    """com_speed: at an even centre-of-mass speed V a lap takes integral ds / (V r(s)); it
+    must equal the lap at the mean wheel speed asked, and V < u (the wheels run the longer
+    line through the bends), the nearer u the lower the centre of mass."""
+    import dataclasses
+
+    import numpy as np
+
+    from pacing import physics, velodrome
+    from pacing.team_simulation import com_speed
+
+    u = 16.5
+    v_com = com_speed(team, u)
+    v = team.velodrome
+    s = (np.arange(20000) + 0.5) * v.lap_length_m / 20000
+    kappa = velodrome.curvature(s, v.lap_length_m, v.bend_radius_m, v.transition_length_m)
+    alpha = physics.tipping_angle(v_com, kappa, team.rider.com_height_m)
+    ratio = physics.wheel_to_com_distance_ratio(kappa, alpha, team.rider.com_height_m)
+    lap_s = float(np.mean(1 / (v_com * ratio))) * v.lap_length_m
+    assert lap_s == pytest.approx(v.lap_length_m / u, rel=1e-6)
+    assert 0.95 * u < v_com < u
+    low = dataclasses.replace(team.rider, com_height_m=0.3)  # a lower centre of mass: nearer u
+    assert v_com < com_speed(dataclasses.replace(team, rider=low), u) < u
