@@ -72,6 +72,7 @@ _EXPORTS = {
     "replay_optimum": "pacing.team_simulation",
     "TeamSimulation": "pacing.team_simulation",
     "team_sensitivities": "pacing.team_sensitivity",
+    "team_sensitivity_report": "pacing.team_sensitivity",
     "TeamSensitivity": "pacing.team_sensitivity",
 }
 
@@ -120,6 +121,7 @@ __all__ = [
     "simulate_team",
     "sweep",
     "team_sensitivities",
+    "team_sensitivity_report",
     "with_value",
 ]
 
@@ -143,14 +145,14 @@ if TYPE_CHECKING:
     from pacing.team import Drafting, Team, TeamRider, TurnPlan
     from pacing.team_optimization import TeamOptimizer, optimize_team_plan
     from pacing.team_result import TeamPacing
+    from pacing.team_schedule import plan_from_laps
     from pacing.team_search import TeamSearch, optimize_team
-    from pacing.team_sensitivity import TeamSensitivity, team_sensitivities
-    from pacing.team_simulation import (
-        TeamSimulation,
-        plan_from_laps,
-        replay_optimum,
-        simulate_team,
+    from pacing.team_sensitivity import (
+        TeamSensitivity,
+        team_sensitivities,
+        team_sensitivity_report,
     )
+    from pacing.team_simulation import TeamSimulation, replay_optimum, simulate_team
 
 
 def __getattr__(name: str) -> Any:

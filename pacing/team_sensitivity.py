@@ -134,6 +134,13 @@ def team_sensitivity_report(ride: TeamPacing) -> SensitivityReport:
     one table, JSON and figure of ``pacing sensitivity`` serve the team too. ``wall_s`` is
     the time to read the multipliers; ``baseline_wall_s`` the solve's.
     """
+    check_type(
+        "team_sensitivity_report",
+        "ride",
+        ride,
+        TeamPacing,
+        "a pacing.TeamPacing (from pacing.optimize_team or TeamOptimizer.solve)",
+    )
     started = time.perf_counter()
     rows = tuple(_row(t) for t in team_sensitivities(ride))
     return SensitivityReport(

@@ -154,6 +154,8 @@ FIRST_ARGUMENT = {
     "replay_optimum": (pacing.replay_optimum, "replay_optimum: ride must be a pacing.TeamPacing"),
     "team_sensitivities": (pacing.team_sensitivities, "team_sensitivities: ride must be a "
                            "pacing.TeamPacing"),
+    "team_sensitivity_report": (pacing.team_sensitivity_report,
+                                "team_sensitivity_report: ride must be a pacing.TeamPacing"),
 }  # fmt: skip
 """Each exported callable, called with only its first argument wrong, and its message."""
 
