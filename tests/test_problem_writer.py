@@ -69,3 +69,30 @@ def test_a_value_out_of_range_is_not_written(tmp_path):
     with pytest.raises(ValueError, match=r"rider.cda_m2 must be in"):
         write_problem(tmp_path / "p.toml", data)
     assert not (tmp_path / "p.toml").exists()
+
+
+def test_a_team_pursuit_is_written_with_its_squad(tmp_path):
+    """[team], [team.drafting], each [[team.rider]] and its [team.rider.bike] round-trip."""
+    from pacing.io.problem_writer import problem_data, write_problem
+    from pacing.io.problems import load_problem
+
+    data = problem_data("team-pursuit")
+    data["team"]["rider"][1]["bike"] = {"chainring_teeth": 62}
+    path, written = write_problem(tmp_path / "squad.toml", data)
+    again = load_problem(path)
+    assert again == written
+    assert again.team.riders[1].bike.chainring_teeth == 62
+    assert again.team.riders[0].bike.chainring_teeth == 60
+    built_in = load_problem("team-pursuit").team
+    assert again.team.drafting == built_in.drafting
+    assert (
+        again.team.riders[0] == built_in.riders[0] and again.team.riders[2:] == built_in.riders[2:]
+    )
+    assert [r.rider.cp_w for r in again.team.riders] == [411.0, 407.0, 407.0, 403.0]
+
+
+def test_measured_values_are_not_written_into_a_squad():
+    from pacing.io.problem_writer import problem_data, with_measured
+
+    with pytest.raises(ValueError, match=r"\[\[team.rider\]\]: write the measured values"):
+        with_measured(problem_data("team-pursuit"), {"rider.cp_w": 400.0}, {})

@@ -66,8 +66,14 @@ def with_measured(
     Raises
     ------
     ValueError
-        For a key that is not ``section.field`` of a problem section.
+        For a key that is not ``section.field`` of a problem section, or data with a
+        ``[team]`` (one rider's measured values do not belong to a squad's file).
     """
+    if "team" in data:
+        raise ValueError(
+            "a team pursuit's riders have their own values in [[team.rider]]: write the "
+            "measured values into one rider's own problem file"
+        )
     out = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
     for key, value in values.items():
         section, _, name = key.partition(".")
@@ -110,13 +116,32 @@ def dumps_problem(data: Mapping[str, Any], header: str = "") -> str:
     for key in _TOP_KEYS:
         if key in data:
             lines.append(f"{key} = {_toml_value(data[key], key)}")
-    for section in SECTIONS:
+    for section in (*SECTIONS, "team"):
         table = data.get(section)
-        if not isinstance(table, dict):
-            continue
-        lines += ["", f"[{section}]"]
-        lines += [f"{k} = {_toml_value(v, f'{section}.{k}')}" for k, v in table.items()]
+        if isinstance(table, dict):
+            lines += _table_lines(section, table)
     return "\n".join(lines) + "\n"
+
+
+def _table_lines(name: str, table: Mapping[str, Any], array: bool = False) -> list[str]:
+    """A table's lines: its values, then its sub-tables and arrays of tables.
+
+    So ``[team]`` is written with its ``[team.drafting]`` and each ``[[team.rider]]`` with its
+    ``[team.rider.bike]``.
+    """
+    lines = ["", f"[[{name}]]" if array else f"[{name}]"]
+    nested = []
+    for key, value in table.items():
+        if isinstance(value, dict):
+            nested.append((key, [value], False))
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            nested.append((key, value, True))
+        else:
+            lines.append(f"{key} = {_toml_value(value, f'{name}.{key}')}")
+    for key, tables, is_array in nested:
+        for sub in tables:
+            lines += _table_lines(f"{name}.{key}", sub, is_array)
+    return lines
 
 
 def write_problem(
