@@ -6,6 +6,7 @@ import contextlib
 import io
 import json
 
+import numpy as np
 import pytest
 
 from pacing.cli import main
@@ -126,3 +127,98 @@ def test_missing_plan_file(capsys, tmp_path):
     path = tmp_path / "nope.csv"
     status, _, err = run(capsys, "optimize", "--problem", "team-pursuit", "--turns", str(path))
     assert status == 2 and one_error_line(err) and "no such file" in err, err
+
+
+TIMED_PLAN = "\n".join(
+    line
+    if line.startswith("#")
+    else line + (",lap_time_s" if line.startswith("rider") else ",14.6")
+    for line in PLAN.strip().splitlines()
+)
+"""The plan with a lap time of 14.6 s on every turn (61.6 km/h)."""
+
+
+def test_simulate_checks_a_coach_plan(capsys, tmp_path):
+    (tmp_path / "plan.csv").write_text(TIMED_PLAN)
+    out_json = tmp_path / "sim.json"
+    argv = ["simulate", "--problem", "team-pursuit", "--turns", str(tmp_path / "plan.csv")]
+    status, out, err = run(capsys, *argv, "--json", str(out_json))
+    assert status == 0, err
+    doc = json.loads(out_json.read_text())
+    laps = [s["time_s"] for s in doc["splits"]]
+    # a steady lap: 14.6 s at the plan's pace, plus its one change's 2.1 m of extra path at
+    # that pace (250 m in 14.6 s): 14.6 + 2.1 * 14.6 / 250 = 14.7226 s
+    assert np.diff(laps)[3:10] == pytest.approx(14.6 + 2.1 * 14.6 / 250, abs=2e-3)
+    assert [r["name"] for r in doc["team"]["riders"]] == list("ABCD")
+    for rider in doc["team"]["riders"]:
+        if rider["w_prime_min_j"] < 0:
+            assert f"the plan asks more than {rider['name']} has" in out
+
+
+def test_simulate_at_a_steady_speed(capsys, tmp_path):
+    (tmp_path / "plan.csv").write_text(PLAN)
+    argv = ["simulate", "--problem", "team-pursuit", "--turns", str(tmp_path / "plan.csv")]
+    status, out, err = run(capsys, *argv, "--speed", "55")
+    assert status == 0, err
+    assert "warning" not in out  # 55 km/h is easy for this squad: every W' holds
+    status, _, err = run(capsys, "simulate", "--problem", "team-pursuit", "--turns",
+                         str(tmp_path / "plan.csv"))  # fmt: skip
+    assert status == 2 and one_error_line(err) and "needs a target" in err, err
+
+
+def test_export_one_riders_part(capsys, tmp_path):
+    (tmp_path / "plan.csv").write_text(PLAN)
+    out = tmp_path / "d.erg"
+    argv = ["export", "--problem", "team-pursuit", "--turns", str(tmp_path / "plan.csv")]
+    status, text, err = run(capsys, *argv, "--rider", "D", "--out", str(out))
+    assert status == 0, err
+    assert "D's part of the team's plan" in text
+    assert out.read_text().count("\n") > 20
+
+
+def test_report_and_sensitivity_of_a_plan(capsys, tmp_path):
+    (tmp_path / "plan.csv").write_text(PLAN)
+    plan = ["--problem", "team-pursuit", "--turns", str(tmp_path / "plan.csv")]
+    status, out, err = run(capsys, "report", *plan, "--out", str(tmp_path / "r"))
+    assert status == 0, err
+    assert "replayed by the simulator" in out
+    html = (tmp_path / "r" / "report.html").read_text()
+    assert "<h2>Team</h2>" in html and "B's front wheel" in html
+    schedule = (tmp_path / "r" / "lap_schedule.csv").read_text().splitlines()
+    assert "leader" in schedule[0].split(",")
+    status, out, err = run(capsys, "sensitivity", *plan, "--json", str(tmp_path / "s.json"))
+    assert status == 0, err
+    rows = json.loads((tmp_path / "s.json").read_text())["sensitivities"]
+    names = {r["parameter"] for r in rows}
+    assert {f"{n}.cda_m2" for n in "ABCD"} <= names and "factor0" in names
+    assert "the riders re-pace for every change" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["simulate", "--problem", "team-pursuit"], "give its plan with --turns"),
+        (["simulate", "--speed", "50"], "--speed is for a team pursuit"),
+        (["compare", "team-pursuit", "--set", "rider.cp_w=400"], "is a team pursuit"),
+        (["sweep", "--problem", "team-pursuit", "--grid", "rider.cp_w=400,410"], "team pursuit"),
+        (["export", "--problem", "team-pursuit", "--out", "x.zwo"], "say whose part"),
+        (["export", "--rider", "A", "--out", "x.zwo"], "--rider is for a team pursuit"),
+        (["optimize", "--order", "A,B"], "--order is for a team pursuit"),
+        (["optimize", "--problem", "team-pursuit", "--order", "A,B"], "--order must name each"),
+    ],
+)
+def test_team_bad_input_is_one_line(capsys, tmp_path, monkeypatch, argv, message):
+    monkeypatch.chdir(tmp_path)
+    status, _, err = run(capsys, *argv)
+    assert status == 2 and one_error_line(err), err
+    assert message in err
+
+
+def test_single_rider_verbs_name_the_team_function():
+    import pacing
+
+    team = pacing.load_problem("team-pursuit")
+    with pytest.raises(ValueError, match=r"PacingOptimizer: .* is a team pursuit .*optimize_team"):
+        pacing.optimize(team)
+    with pytest.raises(ValueError, match=r"simulate: .* is a team pursuit .*simulate_team"):
+        pacing.simulate(team)
