@@ -229,7 +229,8 @@ class PacingOptimizer:
             follows the velodrome's regions.
         """
         _check_problem(problem, "PacingOptimizer")
-        check_single_rider("PacingOptimizer", problem, "pacing.optimize_team")
+        if statement is None:  # the event's own statement is one rider's
+            check_single_rider("PacingOptimizer", problem, "pacing.optimize_team")
         _check_type(method, Collocation, "method", "PacingOptimizer")
         _check_type(solver, IpoptSettings, "solver", "PacingOptimizer")
         statement = statement_for(problem) if statement is None else statement
@@ -374,9 +375,13 @@ class PacingOptimizer:
         if solver_stats.success:
             self._previous = raw
         solved = self.transcription.solved_parameters(raw["x"], pvec)  # any free ones solved
-        return optimal_pacing(
-            self.transcription, statement, {**raw, "parameters": solved}, solver_stats
-        )
+        return self._result(statement, {**raw, "parameters": solved}, solver_stats)
+
+    def _result(
+        self, statement: OptimalControlProblem, raw: dict[str, Any], stats: SolverStats
+    ) -> OptimalPacing:
+        """The ride of a solve: its trajectory, splits and laps (:func:`optimal_pacing`)."""
+        return optimal_pacing(self.transcription, statement, raw, stats)
 
 
 def _fitted(values: np.ndarray, size: int) -> np.ndarray:

@@ -10,17 +10,14 @@ one NLP serves every order, turn length and pull-off, each solve warm-started fr
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 
-import casadi as ca
 import numpy as np
 
 from pacing._arguments import check_type
-from pacing.collocation import Collocation, Transcription
+from pacing.collocation import Collocation
 from pacing.ocp import OptimalControlProblem
-from pacing.optimization import IpoptSettings, _fitted, _run
-from pacing.optimum import SolverStats
+from pacing.optimization import IpoptSettings, PacingOptimizer
 from pacing.problem import Problem, check_problem
 from pacing.team import TurnPlan
 from pacing.team_ocp import team_layout, team_pursuit
@@ -56,12 +53,15 @@ def default_plan(problem: Problem) -> TurnPlan:
     return TurnPlan(tuple(range(layout.riders)), tuple(turns), pull_off)
 
 
-class TeamOptimizer:
+class TeamOptimizer(PacingOptimizer):
     """A built NLP for one squad's team pursuit, solvable for any turn plan and values.
 
-    A problem with the same number of riders, power-limit models, event and track (so the
-    same segments) may change any number (masses, CdA, CP, W', gears, drafting factors, the
-    change cost, the air) between solves.
+    A :class:`pacing.optimization.PacingOptimizer` whose statement is the team's
+    (:func:`pacing.team_ocp.team_pursuit`) for the plan being solved: the plan is parameter
+    values only, so one NLP serves every order, turn length and pull-off. A problem with the
+    same number of riders, power-limit models, event and track (so the same segments) may
+    change any number (masses, CdA, CP, W', gears, drafting factors, the change cost, the
+    air) between solves.
     """
 
     def __init__(
@@ -86,46 +86,19 @@ class TeamOptimizer:
             Length of the standing start's time-domain phase [m].
         """
         check_problem("TeamOptimizer", problem)
-        check_type(
-            "TeamOptimizer",
-            "method",
-            method,
-            Collocation,
-            "a pacing.Collocation or None",
-            optional=True,
-        )
-        check_type(
-            "TeamOptimizer",
-            "solver",
-            solver,
-            IpoptSettings,
-            "a pacing.IpoptSettings or None",
-            optional=True,
-        )
-        t0 = time.perf_counter()
+        checks = (("method", method, Collocation), ("solver", solver, IpoptSettings))
+        for name, value, kind in checks:
+            check_type("TeamOptimizer", name, value, kind, f"a pacing.{kind.__name__} or None",
+                       optional=True)  # fmt: skip
         self.layout = team_layout(problem)
-        self.method = method or Collocation()
-        self.settings = solver or TEAM_SETTINGS
         self.start_phase_m = start_phase_m
-        self.template = problem
-        self.statement = self.state(problem, default_plan(problem))
-        self.transcription = Transcription(self.statement, self.method)
-        self.solver = ca.nlpsol("team", "ipopt", self.transcription.nlp, self.settings.options())
-        self._warm: ca.Function | None = None
-        self._previous: dict[str, np.ndarray] | None = None
-        self.build_s = time.perf_counter() - t0
+        self.plan = default_plan(problem)
+        """The plan the statement is made for (the one solved last)."""
+        super().__init__(problem, method, statement=self._statement, solver=solver or TEAM_SETTINGS)
 
-    def state(self, problem: Problem, plan: TurnPlan) -> OptimalControlProblem:
-        """The statement for ``problem``'s team riding ``plan``."""
-        check_type("TeamOptimizer", "plan", plan, TurnPlan, "a pacing.team.TurnPlan")
-        return team_pursuit(problem, self.method, plan=plan, start_phase_m=self.start_phase_m)
-
-    @property
-    def _warm_solver(self) -> ca.Function:
-        if self._warm is None:
-            options = self.settings.options(warm=True)
-            self._warm = ca.nlpsol("team_warm", "ipopt", self.transcription.nlp, options)
-        return self._warm
+    def _statement(self, problem: Problem, method: Collocation) -> OptimalControlProblem:
+        """The team's statement for :attr:`plan` (the optimiser's statement builder)."""
+        return team_pursuit(problem, method, plan=self.plan, start_phase_m=self.start_phase_m)
 
     def check_compatible(self, problem: Problem) -> None:
         """ValueError if ``problem`` needs another NLP (squad size, limits, event, track)."""
@@ -167,38 +140,13 @@ class TeamOptimizer:
         start : TeamPacing, optional
             A solution to start from (its point, and with ``warm_start`` its multipliers).
         """
-        problem = self.template if problem is None else check_problem("solve", problem)
-        self.check_compatible(problem)
-        statement = self.state(problem, plan)
-        tr, pvec = self.transcription, statement.parameters
-        lbx, ubx = tr.bounds(statement)
-        args = {"p": pvec, "lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
-        previous = start.raw if start is not None else self._previous if warm_start else None
-        solver = self.solver
-        if previous is None:
-            args["x0"] = np.clip(tr.initial_guess(statement), lbx, ubx)
-        else:
-            args["x0"] = np.clip(previous["x"], lbx, ubx)
-            if warm_start:
-                solver = self._warm_solver
-                args["lam_x0"] = _fitted(previous["lam_x"], lbx.size)
-                args["lam_g0"] = _fitted(previous["lam_g"], tr.lbg.size)
-        t0 = time.perf_counter()
-        sol = _run(solver, args)
-        stats = solver.stats()
-        raw = {k: np.asarray(v).ravel() for k, v in sol.items()}
-        solver_stats = SolverStats(
-            status=str(stats.get("return_status", "unknown")),
-            success=bool(stats.get("success", False)),
-            iterations=int(stats.get("iter_count", -1)),
-            build_s=self.build_s,
-            solve_s=time.perf_counter() - t0,
-            objective=float(raw["f"][0]),
-        )
-        if solver_stats.success:
-            self._previous = raw
-        raw["parameters"] = pvec
-        return team_pacing(tr, statement, self.layout, plan, raw, solver_stats)
+        check_type("TeamOptimizer", "plan", plan, TurnPlan, "a pacing.team.TurnPlan")
+        self.plan = plan
+        return super().solve(problem, warm_start=warm_start, start=start)
+
+    def _result(self, statement: OptimalControlProblem, raw: dict, stats) -> TeamPacing:
+        """The team's ride of a solve (:func:`pacing.team_result.team_pacing`)."""
+        return team_pacing(self.transcription, statement, self.layout, self.plan, raw, stats)
 
 
 def optimize_team_plan(
