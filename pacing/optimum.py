@@ -346,10 +346,28 @@ def optimal_pacing(
     stats : SolverStats
         What IPOPT reported.
     """
-    problem, pvec = statement.problem, raw["parameters"]
+    pvec = raw["parameters"]
     nodes = _quantities(_join(tr.nodes(raw["x"], pvec), linked=True), statement.track, pvec)
     dense = _join(tr.dense(raw["x"], pvec, DENSE_POINTS), linked=False)
     series = _quantities(dense, statement.track, pvec, clip=True)
+    return OptimalPacing(**ride_fields(tr, statement, raw, stats, nodes, series))
+
+
+def ride_fields(
+    tr: Transcription,
+    statement: OptimalControlProblem,
+    raw: dict,
+    stats: SolverStats,
+    nodes: dict,
+    series: dict,
+) -> dict:
+    """The fields of an :class:`OptimalPacing` from a solve's node values and dense series.
+
+    Splits, laps (with the work done), the finish, the timed start and the warnings (a solve
+    that did not converge, tyres that slip), each warned once. Shared by every optimal ride
+    (a team's, :func:`pacing.team_result.team_pacing`, adds its own fields to them).
+    """
+    problem, pvec = statement.problem, raw["parameters"]
     splits = _splits(tr, statement, raw["x"], pvec, series)
     finish, finish_m = float(nodes["time_s"][-1]), float(nodes["distance_m"][-1])
     found = [] if stats.success else [f"solver did not converge: {stats.status}"]
@@ -360,24 +378,24 @@ def optimal_pacing(
         warnings.warn(
             f"optimisation failed ({stats.status}); the result is the last iterate",
             RuntimeWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
     for message in slip_warning:
-        warnings.warn(message, RuntimeWarning, stacklevel=3)
+        warnings.warn(message, RuntimeWarning, stacklevel=4)
     t, p = series["time_s"], series["power_w"]
     work = np.concatenate([[0.0], np.cumsum(np.diff(t) * (p[1:] + p[:-1]) / 2)])
-    return OptimalPacing(
-        problem=problem,
-        finish_time_s=finish,
-        splits=splits,
-        laps=laps_from_splits(splits, t, work, finish=(finish_m, finish)),
-        series=series,
-        warnings=tuple(found),
-        solver=stats,
-        finish_distance_m=finish_m,
-        start_phase_m=statement.start_phase_m,
-        timed_from_m=statement.timed_from_m,
-        timed_from_s=_time_at(nodes, statement.timed_from_m),
-        nodes=nodes,
-        raw=raw,
-    )
+    return {
+        "problem": problem,
+        "finish_time_s": finish,
+        "splits": splits,
+        "laps": laps_from_splits(splits, t, work, finish=(finish_m, finish)),
+        "series": series,
+        "warnings": tuple(found),
+        "solver": stats,
+        "finish_distance_m": finish_m,
+        "start_phase_m": statement.start_phase_m,
+        "timed_from_m": statement.timed_from_m,
+        "timed_from_s": _time_at(nodes, statement.timed_from_m),
+        "nodes": nodes,
+        "raw": raw,
+    }

@@ -9,7 +9,6 @@ balance are in :attr:`TeamPacing.riders`, each turn in :attr:`TeamPacing.turns`.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,10 +22,9 @@ from pacing.optimum import (
     SolverStats,
     _join,
     _quantities,
-    _splits,
-    _time_at,
+    ride_fields,
 )
-from pacing.ride import jsonable, laps_from_splits, slip_check
+from pacing.ride import jsonable
 from pacing.team import TurnPlan
 from pacing.team_ocp import SEGMENT_SHIFT_M, TeamLayout, team_quantities
 
@@ -285,39 +283,16 @@ def team_pacing(
     stats : SolverStats
         What IPOPT reported.
     """
-    problem, team, pvec = statement.problem, statement.problem.team, raw["parameters"]
+    team, pvec = statement.problem.team, raw["parameters"]
     track = statement.track
     node_values = _values(tr.nodes(raw["x"], pvec), linked=True)
     nodes, _, _ = _leader_ride(layout, plan, node_values, track, pvec, clip=False)
     dense = _values(tr.dense(raw["x"], pvec, DENSE_POINTS), linked=False)
     series, riders, lead = _leader_ride(layout, plan, dense, track, pvec, clip=True)
-    splits = _splits(tr, statement, raw["x"], pvec, series)
-    finish, finish_m = float(nodes["time_s"][-1]), float(nodes["distance_m"][-1])
-    found = [] if stats.success else [f"solver did not converge: {stats.status}"]
-    _, slip_warning = slip_check(
-        nodes["distance_m"], nodes["slip_ratio"], problem.bike.lateral_friction
-    )
-    found.extend(slip_warning)
-    for message in found:
-        warnings.warn(message, RuntimeWarning, stacklevel=3)
-    t, p = series["time_s"], series["power_w"]
-    work = np.concatenate([[0.0], np.cumsum(np.diff(t) * (p[1:] + p[:-1]) / 2)])
     edges = np.array(layout.edges)
     final_line = plan.lines()[-1]
     return TeamPacing(
-        problem=problem,
-        finish_time_s=finish,
-        splits=splits,
-        laps=laps_from_splits(splits, t, work, finish=(finish_m, finish)),
-        series=series,
-        warnings=tuple(found),
-        solver=stats,
-        finish_distance_m=finish_m,
-        start_phase_m=statement.start_phase_m,
-        timed_from_m=0.0,
-        timed_from_s=_time_at(nodes, 0.0),
-        nodes=nodes,
-        raw=raw,
+        **ride_fields(tr, statement, raw, stats, nodes, series),
         plan=plan,
         riders=_rider_results(team, plan, edges, series, riders, dense["w_kj"]),
         turns=_turns(team, plan, edges, series, riders),

@@ -118,7 +118,7 @@ def run_optimize(args, problem, method) -> int:
         ipopt = dataclasses.replace(ipopt, max_iterations=args.max_iterations)
     ipopt = dataclasses.replace(ipopt, verbose=args.verbose)
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="solver did not converge")
+        warnings.filterwarnings("ignore", message="optimisation failed")
         result, search = _solve(args, problem, method, ipopt)
     print_problem_header(problem)
     print_turn_plan(result)
@@ -203,7 +203,7 @@ def run_sensitivity(args, problem) -> int:
     if args.power:
         raise ValueError("a team pursuit's sensitivities are of its optimum; leave out --power")
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="solver did not converge")
+        warnings.filterwarnings("ignore", message="optimisation failed")
         result, _ = _solve(args, problem, None, TEAM_SETTINGS)
     try:
         report = team_sensitivity_report(result).sorted()
