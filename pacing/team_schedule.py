@@ -55,6 +55,11 @@ def _ends_in_segments(problem, laps: Sequence[float], where: str) -> list[int]:
                 f"{where}: turn {k + 1} ends at {total:g} laps, at or past the finish "
                 f"({edges[-1] / lap_m:g} laps), but more turns follow"
             )
+        if points.size == 0:
+            raise ValueError(
+                f"{where}: the race has no bend exit to change at ({edges[-1]:g} m): give one "
+                "turn to the finish"
+            )
         gaps = np.abs(points - at_m)
         nearest, second = np.argsort(gaps)[:2] if gaps.size > 1 else (0, 0)
         if gaps[second] - gaps[nearest] < 2 * AMBIGUOUS_LAPS * lap_m and second != nearest:
@@ -113,6 +118,10 @@ def plan_from_laps(
     pulls = [k for k, (_, _, off) in enumerate(turns) if off]
     if len(pulls) > 1:
         raise ValueError(f"{where}: turns {', '.join(str(k + 1) for k in pulls)} all pull off")
+    if pulls == [len(turns) - 1]:
+        raise ValueError(
+            f"{where}: turn {len(turns)} is the last: its leader finishes, they cannot pull off"
+        )
     ends = _ends_in_segments(problem, [laps for _, laps, _ in turns], where)
     lengths = np.diff([0, *ends])
     if np.any(lengths < 1):

@@ -47,7 +47,8 @@ class TeamSearch:
     """The outcome of :func:`optimize_team`: the best ride and every plan solved."""
 
     best: TeamPacing
-    """The fastest ride found (its plan is ``best.plan``)."""
+    """The fastest ride found (its plan is ``best.plan``); if the first plan did not solve,
+    that failed ride (``best.success`` False) and no search."""
     tried: tuple[tuple[TurnPlan, float], ...]
     """Every plan solved with its finish time [s] (nan if IPOPT failed), in order."""
     build_s: float
@@ -88,6 +89,8 @@ class _Search:
         self.optimizer, self.budget = optimizer, budget
         self.tried: list[tuple[TurnPlan, float]] = []
         self.best: TeamPacing | None = None
+        self.last: TeamPacing | None = None
+        """The ride of the last solve, converged or not."""
 
     def solve(self, plan: TurnPlan) -> TeamPacing | None:
         """Solve ``plan``; return its ride if it is the fastest so far (then kept), else None.
@@ -98,6 +101,7 @@ class _Search:
         if len(self.tried) >= self.budget or any(plan == p for p, _ in self.tried):
             return None
         ride = self.optimizer.solve(plan)
+        self.last = ride
         self.tried.append((plan, ride.finish_time_s if ride.success else math.nan))
         if ride.success and (self.best is None or ride.finish_time_s < self.best.finish_time_s):
             self.best = ride
@@ -192,8 +196,13 @@ def optimize_team(
     optimizer = optimizer or TeamOptimizer(problem, method, solver=solver)
     search = _Search(optimizer, max_solves)
     search.solve(plan or default_plan(problem))
-    if search.best is None:
-        raise RuntimeError("optimize_team: the first plan did not solve")
+    if search.best is None:  # no search from a failed solve: its ride says why (success False)
+        return TeamSearch(
+            best=search.last,
+            tried=tuple(search.tried),
+            build_s=optimizer.build_s,
+            wall_s=time.perf_counter() - t0,
+        )
     search.turns()
     while search.pull_off():
         search.turns()

@@ -8,7 +8,14 @@ import pytest
 import pacing
 from pacing.collocation import Collocation
 from pacing.optimization import IpoptSettings, optimize
-from pacing.team import BROKER_POWER_RATIOS, Drafting, Team, TeamRider, TurnPlan
+from pacing.team import (
+    BROKER_POWER_RATIOS,
+    DEFAULT_DRAFTING_FACTORS,
+    Drafting,
+    Team,
+    TeamRider,
+    TurnPlan,
+)
 from pacing.team_drafting import factors_from_ratios, steady_powers
 from pacing.team_optimization import TeamOptimizer, default_plan
 
@@ -49,6 +56,8 @@ def test_fitton_factors_alone_miss_broker_position_two():
     assert powers.mean(axis=0)[1] / powers.mean(axis=0)[0] < 0.71 - 0.05
     derived = factors_from_ratios(problem)
     assert derived[0] == 0.96 and derived[2] == pytest.approx(derived[3])
+    # the defaults are these derived factors, to the digits stored
+    assert tuple(derived) == pytest.approx(DEFAULT_DRAFTING_FACTORS, abs=5e-4)
 
 
 def test_drafting_off_without_changes_rides_the_individual_pursuit(short_default):
@@ -71,7 +80,7 @@ def test_change_cost_shows_up_as_the_extra_path(short_default):
     speed = 2000 / free.finish_time_s
     extra = costly.finish_time_s - free.finish_time_s
     # seven changes of 2.1 m at the race's mean speed; the riders re-pace for the extra path
-    assert extra == pytest.approx(7 * 2.1 / speed, rel=0.25)
+    assert extra == pytest.approx(7 * 2.1 / speed, rel=0.05)
 
 
 def test_permuting_the_riders_does_not_change_the_optimum():
@@ -89,7 +98,7 @@ def test_permuting_the_riders_does_not_change_the_optimum():
     assert [t.rider for t in same.turns] == [t.rider for t in ride.turns]
 
 
-def test_identical_riders_ride_identical_turns_alike(short_default):
+def test_identical_riders_rotate_and_draft_by_position(short_default):
     team = _squad(short_default, change=2.1)
     plan = TurnPlan((0, 1, 2, 3), (1, 2, 2, 2, 2, 2, 2, 2, 2), pull_off=None)
     ride = TeamOptimizer(team, MESH, solver=FAST).solve(plan)

@@ -149,10 +149,11 @@ def test_simulate_checks_a_coach_plan(capsys, tmp_path):
     # a steady lap: 14.6 s at the plan's pace, plus its one change's 2.1 m of extra path at
     # that pace (250 m in 14.6 s): 14.6 + 2.1 * 14.6 / 250 = 14.7226 s
     assert np.diff(laps)[3:10] == pytest.approx(14.6 + 2.1 * 14.6 / 250, abs=2e-3)
-    assert [r["name"] for r in doc["team"]["riders"]] == list("ABCD")
-    for rider in doc["team"]["riders"]:
-        if rider["w_prime_min_j"] < 0:
-            assert f"the plan asks more than {rider['name']} has" in out
+    riders = doc["team"]["riders"]
+    assert [r["name"] for r in riders] == list("ABCD")
+    # a warning names exactly the riders whose W' the plan takes below zero
+    warned = {name for name in "ABCD" if f"the plan asks more than {name} has" in out}
+    assert warned == {r["name"] for r in riders if r["w_prime_min_j"] < 0}
 
 
 def test_simulate_at_a_steady_speed(capsys, tmp_path):

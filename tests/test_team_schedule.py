@@ -69,6 +69,7 @@ def test_order_comes_from_the_first_leaders(team):
             "turn 2 ends where turn 1 ends",
         ),
         ([], "no turns"),
+        ([*ONE_LAP * 3, ("A", 4, True)], r"turn 13 is the last: its leader finishes"),
     ],
 )
 def test_bad_schedules_are_named(team, turns, message):
@@ -151,3 +152,10 @@ def test_even_centre_of_mass_speed_rides_the_lap_at_the_mean_wheel_speed(team):
     assert 0.95 * u < v_com < u
     low = dataclasses.replace(team.rider, com_height_m=0.3)  # a lower centre of mass: nearer u
     assert v_com < com_speed(dataclasses.replace(team, rider=low), u) < u
+
+
+def test_a_race_without_a_bend_exit_takes_one_turn():
+    short = load_problem("team-pursuit", ["event.distance_m=100"])
+    assert plan_from_laps(short, [("A", 0.4, False)]).turns == (1,)
+    with pytest.raises(ValueError, match=r"plan.csv: the race has no bend exit to change at"):
+        plan_from_laps(short, [("A", 0.2, False), ("B", 0.2, False)], "plan.csv")

@@ -113,10 +113,11 @@ def run_optimize(args, problem, method) -> int:
     from pacing.cli._common import CommandError, print_problem_header
     from pacing.team_optimization import TEAM_SETTINGS
 
-    ipopt = TEAM_SETTINGS
+    ipopt = dataclasses.replace(
+        TEAM_SETTINGS, verbose=args.verbose, compile=getattr(args, "compile", None) or "auto"
+    )
     if args.max_iterations is not None:
         ipopt = dataclasses.replace(ipopt, max_iterations=args.max_iterations)
-    ipopt = dataclasses.replace(ipopt, verbose=args.verbose)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="optimisation failed")
         result, search = _solve(args, problem, method, ipopt)
@@ -170,11 +171,16 @@ def run_simulate(args, problem) -> int:
     from pacing.cli._common import print_problem_header, unfinished_ride
     from pacing.team_simulation import simulate_team
 
-    if args.power or args.paper:
-        raise ValueError("--turns simulates a team's plan; leave out --power and --paper")
+    if args.power or args.paper or args.tau != "skiba2012" or args.tau_s is not None:
+        raise ValueError(
+            "--turns simulates a team's plan (differential W' model, RK4); leave out --power, "
+            "--paper, --tau and --tau-s"
+        )
     schedule = turn_schedule(args, problem)
     plan = schedule.plan
-    result = simulate_team(problem, plan, **_target(args, problem, plan, schedule.lap_times_s))
+    step = {} if args.dt is None else {"dt": args.dt}
+    target = _target(args, problem, plan, schedule.lap_times_s)
+    result = simulate_team(problem, plan, **target, **step)
     print_problem_header(problem)
     if result.turns:
         print_turn_plan(result)
