@@ -2,21 +2,21 @@
 
 IPOPT spends most of a default solve evaluating the NLP's functions (the Lagrangian's
 Hessian, the constraints' Jacobian) in CasADi's virtual machine; the same functions
-generated as C and compiled evaluate about five times faster, but compiling them takes
-seconds (benchmarks/README.md, "Compiled NLP"). So the library is built once per NLP
-structure and kept in the user's cache directory (:func:`cache_directory`), under a name
-made of :func:`nlp_key`: a hash of the NLP graph itself (which holds the mesh, the degree
-and scheme, the event's statement and the velodrome's pieces, everything that fixes the
-structure), the CasADi version, the compiler and its flags. Every model parameter stays a
-symbol of the NLP, so one library serves every problem with that structure (another CdA,
-CP, air, gear: every what-if of a sweep).
+generated as C and compiled evaluate several times faster (the default solve 0.21 s against
+0.70 s), but compiling them takes seconds (benchmarks/README.md, "Compiled NLP"). So the
+library is built once per NLP structure and kept in the user's cache directory
+(:func:`cache_directory`), under a name made of :func:`nlp_key`: a hash of the NLP graph
+itself (which holds the mesh, the degree and scheme, the event's statement and the
+velodrome's pieces, everything that fixes the structure), the CasADi version, the compiler
+and its flags. Every model parameter stays a symbol of the NLP, so one library serves every
+problem with that structure (another CdA, CP, air, gear: every what-if of a sweep).
 
 Only the compile touches files, and only in the cache directory: the sources are generated
 and compiled in a private temporary directory inside it, the library moved into place with
-:func:`os.replace` (atomic, so concurrent runs never see half a file; the last writer
-wins with an identical library), the temporary directory removed also on failure or
-interrupt. An entry is checked on load: a library that does not load (truncated, corrupt)
-or does not carry its key's marker symbol (foreign) is removed and treated as a miss.
+:func:`os.replace` (atomic, so concurrent runs never see half a file; the last writer wins
+with an identical library), the temporary directory removed also on failure or interrupt. An
+entry is checked on load: a library that does not load (truncated, corrupt) or does not
+carry its key's marker symbol (foreign) is removed and treated as a miss.
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ both) and compiles in 60 % of the time; ``-O0`` compiles in a third of it but so
 as slowly (benchmarks/README.md, "Compiled NLP")."""
 
 COMPILE_TIMEOUT_S = 900.0
-"""Longest a compile may take [s] (the default NLP takes about 5 s): past it gcc is stopped,
+"""Longest a compile may take [s] (the default NLP takes 5-9 s): past it gcc is stopped,
 nothing is stored and the NLP runs in the VM."""
 
 FORMAT = "1"

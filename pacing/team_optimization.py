@@ -3,7 +3,7 @@
 :class:`TeamOptimizer` builds the NLP of a squad's team pursuit once
 (:func:`pacing.team_ocp.team_pursuit` transcribed by :class:`pacing.collocation.Transcription`)
 and solves it for any :class:`pacing.team.TurnPlan`: the plan is parameter values only, so
-one NLP serves every order, turn length and pull-off, each solve warm-started from the last.
+one NLP serves every order, turn length and pull-off.
 :func:`optimize_team_plan` is the one-call form. The search over plans is
 :mod:`pacing.team_search`.
 """
@@ -26,8 +26,9 @@ from pacing.team_result import TeamPacing, team_pacing
 __all__ = ["TEAM_SETTINGS", "TeamOptimizer", "default_plan", "optimize_team_plan"]
 
 TEAM_SETTINGS = IpoptSettings(expand=True)
-"""IPOPT's settings for a team: the NLP expanded to one SX graph (about 10 s to build for a
-squad of four, then about 0.05 s an iteration against 0.1 s unexpanded; benchmarks/)."""
+"""IPOPT's settings for a team: the NLP expanded to one SX graph (about 15 s to build for a
+squad of four, then 42 iterations of about 85 ms for the default plan, against 104 of about
+110 ms unexpanded; benchmarks/README.md)."""
 
 PULL_OFF_GUESS_M = 3000.0
 """Where :func:`default_plan` lets the fourth rider pull off [m] (squads do it at 2.5-3.3 km)."""
