@@ -68,6 +68,7 @@ __all__ = [
     "PhaseEnds",
     "StatementBuilder",
     "default_start_phase_m",
+    "fatigue_limit",
     "pedal_force_bound",
     "pursuit",
     "rider_phase",
@@ -344,6 +345,16 @@ def start_phase_length(problem: Problem, requested: float | None = None) -> floa
     return start_m
 
 
+def fatigue_limit(power_limit, balance_j, cp, w_prime):
+    """The power a rider whose limit falls with W' can give [W].
+
+    For ``Rider.power_limit_falls_with_w_prime``: the pedalling limit ``power_limit`` [W] and
+    ``cp`` [W] blended by the share of W' left, ``balance_j / w_prime`` [J / J].
+    """
+    share = balance_j / w_prime
+    return power_limit * share + cp * (1 - share)
+
+
 @cache
 def rider_rates(fatigue: bool) -> tuple[ca.Function, ca.Function]:
     """The rider's dynamics in time and in distance, for :attr:`Phase.rate`.
@@ -363,9 +374,8 @@ def rider_rates(fatigue: bool) -> tuple[ca.Function, ca.Function]:
     p_leg = aux[AUX_NAMES.index("power_limit_w")]
     limits = [us - aux[AUX_NAMES.index("force_limit_n")]]
     if fatigue:
-        frac = w_j / ps[PARAMETER_NAMES.index("w_prime_j")]
-        cp = ps[PARAMETER_NAMES.index("cp_w")]
-        limits.append(us * xs[1] - (p_leg * frac + cp * (1 - frac)))
+        cp, w_prime = (ps[PARAMETER_NAMES.index(k)] for k in ("cp_w", "w_prime_j"))
+        limits.append(us * xs[1] - fatigue_limit(p_leg, w_j, cp, w_prime))
     path = ca.vertcat(*limits)
     in_time = ca.vertcat(v_wheel, xdot[0], xdot[1] / W_SCALE)
     in_distance = ca.vertcat(1 / v_wheel, xdot[0] / v_wheel, xdot[1] / W_SCALE / v_wheel)

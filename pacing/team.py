@@ -283,6 +283,11 @@ class TurnPlan:
         """The line during each segment (``turns`` expanded)."""
         return [line for line, k in zip(self.lines(), self.turns, strict=True) for _ in range(k)]
 
+    def timed_rider(self, team: Team) -> int:
+        """The rider the time is taken on: the team's last finisher in the final line."""
+        line = self.lines()[-1]
+        return line[min(team.finishers, len(line)) - 1]
+
     def change_segments(self) -> tuple[int, ...]:
         """Indices of the segments that begin with a change of leader."""
         return tuple(int(k) for k in np.cumsum(self.turns)[:-1])

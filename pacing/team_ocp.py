@@ -49,6 +49,7 @@ from pacing.ocp import (
     Constraint,
     OptimalControlProblem,
     Phase,
+    fatigue_limit,
     start_phase_length,
 )
 from pacing.problem import Problem
@@ -262,9 +263,9 @@ def _path(layout: TeamLayout, v, w, force, power, p_limit, f_limit, present, p):
         off = 1 - on  # an absent rider's rows sit at -1: never active
         rows += [on * (force[i] - f_limit[i]) - off, -on * force[i] - off]
         if layout.fatigue[i]:
-            frac = w[i] * W_SCALE / p[layout.rider_index(i, "w_prime_j")]
-            cp = p[layout.rider_index(i, "cp_w")]
-            rows.append(on * (power[i] - (p_limit[i] * frac + cp * (1 - frac))) - off)
+            cp, w_prime = (p[layout.rider_index(i, k)] for k in ("cp_w", "w_prime_j"))
+            blend = fatigue_limit(p_limit[i], w[i] * W_SCALE, cp, w_prime)
+            rows.append(on * (power[i] - blend) - off)
     return ca.vertcat(*rows)
 
 
@@ -365,7 +366,6 @@ def _phases(problem: Problem, layout: TeamLayout, start_m: float, eps: float) ->
 
 def _boundary(layout: TeamLayout, start_m: float) -> tuple[Constraint, ...]:
     """At rest on the line with every W' full; the phases linked."""
-    names = layout.names
 
     def full(q):
         return ca.vertcat(*[q[f"rider{i}.w_prime_j"] / W_SCALE for i in range(layout.riders)])
@@ -377,7 +377,6 @@ def _boundary(layout: TeamLayout, start_m: float) -> tuple[Constraint, ...]:
         start = e["start"]
         return e["race"].x0 - ca.vertcat(start.end, start.xf[1:])
 
-    del names
     return (
         Constraint("initial", initial),
         Constraint("start_length", lambda e, q: e["start"].xf[0] - start_m),

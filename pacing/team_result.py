@@ -290,12 +290,11 @@ def team_pacing(
     dense = _values(tr.dense(raw["x"], pvec, DENSE_POINTS), linked=False)
     series, riders, lead = _leader_ride(layout, plan, dense, track, pvec, clip=True)
     edges = np.array(layout.edges)
-    final_line = plan.lines()[-1]
     return TeamPacing(
         **ride_fields(tr, statement, raw, stats, nodes, series),
         plan=plan,
         riders=_rider_results(team, plan, edges, series, riders, dense["w_kj"]),
         turns=_turns(team, plan, edges, series, riders),
-        finish_rider=team.names[final_line[min(team.finishers, len(final_line)) - 1]],
+        finish_rider=team.names[plan.timed_rider(team)],
         leader=lead,
     )

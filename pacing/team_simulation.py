@@ -283,7 +283,6 @@ def _simulation(problem, layout, plan, pvec, samples) -> TeamSimulation:
     riders = {"power": power}
     edges = np.array(layout.edges)
     team = problem.team
-    final = plan.lines()[-1]
     return TeamSimulation(
         problem=problem,
         finish_time_s=finish_t,
@@ -294,7 +293,7 @@ def _simulation(problem, layout, plan, pvec, samples) -> TeamSimulation:
         leader=lead,
         riders=_rider_results(team, plan, edges, series, riders, y[2:]),
         turns=_turns(team, plan, edges, series, riders) if finished else (),
-        finish_rider=team.names[final[min(team.finishers, len(final)) - 1]],
+        finish_rider=team.names[plan.timed_rider(team)],
     )
 
 
