@@ -254,6 +254,18 @@ def write_outputs(args: argparse.Namespace, **writers: Callable[[str], Path] | N
             print(f"  wrote {write(path)}")
 
 
+def write_ride_outputs(args: argparse.Namespace, ride: Ride, figure: str) -> None:
+    """``--json`` (the ride), ``--csv`` (its trajectory) and ``--plot`` (``figure``) of a ride."""
+    from pacing.io.results import write_ride_csv, write_ride_json
+
+    write_outputs(
+        args,
+        json=lambda path: write_ride_json(path, ride),
+        csv=lambda path: write_ride_csv(path, ride),
+        plot=figure_writer(figure, ride),
+    )
+
+
 def figure_writer(figure: str, *inputs: object) -> Callable[[str], Path]:
     """A writer for :func:`write_outputs` that draws ``pacing.plots.<figure>(*inputs)``.
 

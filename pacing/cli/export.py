@@ -8,7 +8,7 @@ from pacing.cli._common import (
     add_problem_options,
     print_problem_header,
 )
-from pacing.cli.team import add_turns_option, team_plan
+from pacing.cli.team import add_turns_option, needs_team, team_plan
 
 FORMAT_NAMES = {
     "zwo": "Zwift workout (ZWO)",
@@ -54,11 +54,8 @@ def run(args) -> int:
 
 def _check_rider(args, problem) -> None:
     """Bad input (exit 2): ``--rider`` without a team, or a team without ``--rider``."""
-    if args.rider is not None and problem.team is None:
-        raise CommandError(
-            f"--rider is for a team pursuit; problem {problem.name!r} has no [team] table",
-            EXIT_BAD_INPUT,
-        )
+    if args.rider is not None:
+        needs_team(problem, "--rider")
     if args.rider is None and problem.team is not None:
         raise CommandError(
             f"problem {problem.name!r} is a team pursuit: say whose part to export with "

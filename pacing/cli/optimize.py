@@ -17,6 +17,7 @@ from pacing.cli._common import (
     positive_number,
     print_problem_header,
     write_outputs,
+    write_ride_outputs,
 )
 from pacing.cli.team import add_order_option, add_turns_option
 
@@ -267,14 +268,7 @@ def _headline(result) -> str:
 
 def _write_outputs(args, result) -> None:
     """``--json`` (the result), ``--csv`` (the optimal trajectory) and ``--plot``."""
-    from pacing.io.results import write_ride_csv, write_ride_json
-
-    write_outputs(
-        args,
-        json=lambda path: write_ride_json(path, result),
-        csv=lambda path: write_ride_csv(path, result),
-        plot=figure_writer("ride_figure", result),
-    )
+    write_ride_outputs(args, result, "ride_figure")
 
 
 def add_mesh_options(p: argparse.ArgumentParser) -> None:

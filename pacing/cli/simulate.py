@@ -66,14 +66,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_team(args, problem) -> int:
     """A team's plan (``--turns``); bad input without a team or without a plan."""
-    from pacing.cli.team import run_simulate, team_plan
+    from pacing.cli.team import needs_team, run_simulate
 
-    if problem.team is None:
-        team_plan(args, problem)  # --turns without a team: its own bad-input error
-        raise CommandError(
-            f"--speed is for a team pursuit's plan; problem {problem.name!r} has no [team]",
-            EXIT_BAD_INPUT,
-        )
+    needs_team(problem, "--turns" if args.turns is not None else "--speed")
     if args.turns is None:
         raise CommandError(
             f"problem {problem.name!r} is a team pursuit: give its plan with --turns PLAN.csv",

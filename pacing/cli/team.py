@@ -15,6 +15,7 @@ __all__ = [
     "add_order_option",
     "add_speed_option",
     "add_turns_option",
+    "needs_team",
     "print_squad",
     "print_team_finish",
     "print_team_riders",
@@ -37,6 +38,15 @@ def add_turns_option(parser, what: str) -> None:
     )
 
 
+def needs_team(problem, flag: str) -> None:
+    """Bad input (ValueError, exit 2) if ``flag`` is given for a problem without a team."""
+    if problem.team is None:
+        raise ValueError(
+            f"{flag} is for a team pursuit; problem {problem.name!r} has no [team] table "
+            "(try --problem team-pursuit)"
+        )
+
+
 def turn_schedule(args, problem):
     """The :class:`pacing.io.turns.TurnSchedule` of ``--turns``, or None without it.
 
@@ -44,11 +54,7 @@ def turn_schedule(args, problem):
     """
     if getattr(args, "turns", None) is None:
         return None
-    if problem.team is None:
-        raise ValueError(
-            f"--turns is for a team pursuit; problem {problem.name!r} has no [team] table "
-            "(try --problem team-pursuit)"
-        )
+    needs_team(problem, "--turns")
     from pacing.io.turns import read_turn_plan
 
     return read_turn_plan(args.turns, problem)
@@ -74,11 +80,7 @@ def _order(args, problem) -> tuple[int, ...] | None:
     """The rider indices of ``--order`` (bad input unless it names every rider once)."""
     if getattr(args, "order", None) is None:
         return None
-    if problem.team is None:
-        raise ValueError(
-            f"--order is for a team pursuit; problem {problem.name!r} has no [team] table "
-            "(try --problem team-pursuit)"
-        )
+    needs_team(problem, "--order")
     if getattr(args, "turns", None) is not None:
         raise ValueError("--turns gives the order already; leave out --order")
     names = [n.strip() for n in args.order.split(",")]
@@ -239,15 +241,9 @@ def add_speed_option(parser) -> None:
 
 def _write(args, result) -> None:
     """``--json`` (with its ``team`` block), ``--csv`` and ``--plot`` of a team's ride."""
-    from pacing.cli._common import figure_writer, write_outputs
-    from pacing.io.results import write_ride_csv, write_ride_json
+    from pacing.cli._common import write_ride_outputs
 
-    write_outputs(
-        args,
-        json=lambda path: write_ride_json(path, result),
-        csv=lambda path: write_ride_csv(path, result),
-        plot=figure_writer("team_figure", result),
-    )
+    write_ride_outputs(args, result, "team_figure")
 
 
 def print_squad(problem) -> None:
