@@ -84,6 +84,8 @@ _MARKER = "pacing_nlp_"
 _HESSIAN = "nlp_hess_l"
 _UNAVAILABLE: list[str] = []
 """Why this process compiles no NLP (no gcc, a failed compile), once it is known."""
+LOCK_PREFIX = ".lock-"
+"""Name of an entry's build lock, before its key (a build waits for another's)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -270,16 +272,41 @@ def build_library(nlp: dict[str, ca.MX], key: str | None = None) -> str:
     key = key or nlp_key(nlp)
     final = _entry_path(key)
     os.makedirs(os.path.dirname(final), exist_ok=True)
-    directory = tempfile.mkdtemp(prefix=".build-", dir=os.path.dirname(final))
-    try:
-        library = os.path.join(directory, os.path.basename(final))
-        _compile(compiler, _sources(nlp, key, directory), library)
-        if not _loads(library, key):
-            raise RuntimeError(f"the compiled library {library} does not load")
-        os.replace(library, final)
-    finally:
-        shutil.rmtree(directory, ignore_errors=True)
+    with _exclusive(os.path.join(os.path.dirname(final), f"{LOCK_PREFIX}{key}")):
+        found = cached_library(key)  # built by another process while this one waited
+        if found:
+            return found
+        directory = tempfile.mkdtemp(prefix=".build-", dir=os.path.dirname(final))
+        try:
+            library = os.path.join(directory, os.path.basename(final))
+            _compile(compiler, _sources(nlp, key, directory), library)
+            if not _loads(library, key):
+                raise RuntimeError(f"the compiled library {library} does not load")
+            os.replace(library, final)
+        finally:
+            shutil.rmtree(directory, ignore_errors=True)
     return final
+
+
+@contextlib.contextmanager
+def _exclusive(path: str):
+    """Hold an exclusive lock on the file ``path`` (made if need be) where there are locks.
+
+    So two processes missing the same entry compile it once: the second waits, then finds
+    it. Without ``fcntl`` (Windows) both compile, and the last ``os.replace`` wins, which is
+    as good. The lock files stay (empty) until :func:`clear_cache`.
+    """
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def compile_unavailable() -> str | None:
@@ -287,18 +314,22 @@ def compile_unavailable() -> str | None:
     return _UNAVAILABLE[0] if _UNAVAILABLE else None
 
 
-def library_for(nlp: dict[str, ca.MX], mode: str = "auto") -> str | None:
+def library_for(
+    nlp: dict[str, ca.MX], mode: str = "auto", *, auto_compiles: bool = False
+) -> str | None:
     """The compiled library to solve ``nlp`` with, or None for CasADi's virtual machine.
 
-    ``mode`` is one of :data:`COMPILE_MODES`. With ``"yes"`` a miss compiles (and stores);
-    if that cannot be done (no gcc, a compiler or loader error, an unwritable cache) the
-    reason is remembered (:func:`compile_unavailable`), no later compile is tried in this
-    process, and the NLP runs in the VM: the same optimum, slower.
+    ``mode`` is one of :data:`COMPILE_MODES`. With ``"yes"``, or ``"auto"`` when
+    ``auto_compiles`` (an NLP whose compile costs about what the VM's build does, the team
+    pursuit's) and there is a compiler, a miss compiles (and stores); if that cannot be done
+    (no gcc, a compiler or loader error, an unwritable cache) the reason is remembered
+    (:func:`compile_unavailable`), no later compile is tried in this process, and the NLP runs
+    in the VM: the same optimum, slower.
 
     Warns
     -----
     RuntimeWarning
-        Once per process, when ``"yes"`` cannot compile: the reason.
+        Once per process, when a compile that was to be done cannot be: the reason.
     """
     check_compile_mode("compile", mode)
     compiler = _compiler()
@@ -310,7 +341,7 @@ def library_for(nlp: dict[str, ca.MX], mode: str = "auto") -> str | None:
         found = cached_library(key) if compiler else None
     except (RuntimeError, OSError):  # a graph CasADi cannot serialise, an unreadable cache
         pass
-    if found or mode == "auto" or _UNAVAILABLE:
+    if found or (mode == "auto" and not auto_compiles) or _UNAVAILABLE:
         return found
     try:
         return build_library(nlp, key)
@@ -361,7 +392,15 @@ def cache_entries() -> list[CacheEntry]:
 
 
 def clear_cache() -> int:
-    """Remove every library and leftover build directory of the cache; how many."""
+    """Remove every library and leftover build directory of the cache; how many.
+
+    The build locks go too (they are not counted).
+    """
+    directory = cache_directory()
+    for name in os.listdir(directory) if os.path.isdir(directory) else ():
+        if name.startswith(LOCK_PREFIX):
+            with contextlib.suppress(OSError):
+                os.remove(os.path.join(directory, name))
     removed = 0
     for entry in cache_entries():
         try:

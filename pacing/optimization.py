@@ -59,6 +59,13 @@ WARM_START_OPTIONS = {
 }
 """IPOPT options for a re-solve from the previous primal-dual solution."""
 
+PIVOT_ORDERS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 5, "qamd": 6}
+"""MUMPS's fill-reducing orderings of the KKT matrix, by name (IPOPT's ``mumps_pivot_order``);
+"auto" lets MUMPS choose (METIS where it has it). The ordering changes the pivots and so the
+round-off of every step: measured, "amd" solved the team pursuit's NLP in 42 iterations of
+45 ms where "auto" took 42 of 70 ms expanded and 104 unexpanded, but the hour in 179 iterations
+where "auto" took 77, and the 4 km pursuit alike (35 iterations, 10 % quicker)."""
+
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 """IPOPT's statuses after CasADi caught a KeyboardInterrupt."""
 
@@ -80,6 +87,8 @@ class IpoptSettings:
         NLP is compiled.
     verbose : bool
         Print IPOPT's iterations.
+    pivot_order : {"auto", "amd", "amf", "scotch", "pord", "metis", "qamd"}
+        MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
         (:mod:`pacing.nlp_cache`): ``"auto"`` uses a cached library if there is one and
@@ -94,6 +103,7 @@ class IpoptSettings:
     expand: bool = EXPAND
     verbose: bool = False
     compile: CompileMode = "auto"
+    pivot_order: str = "auto"
 
     def __post_init__(self):
         check_compile_mode("ipopt.compile", self.compile)
@@ -102,6 +112,11 @@ class IpoptSettings:
         if self.mu_strategy not in ("monotone", "adaptive"):
             raise ValueError(
                 f"ipopt.mu_strategy must be 'monotone' or 'adaptive', got {self.mu_strategy!r}"
+            )
+        if self.pivot_order not in PIVOT_ORDERS:
+            raise ValueError(
+                f"ipopt.pivot_order must be one of {', '.join(PIVOT_ORDERS)}, "
+                f"got {self.pivot_order!r}"
             )
 
     def options(self, *, warm: bool = False) -> dict[str, Any]:
@@ -112,6 +127,7 @@ class IpoptSettings:
             "print_level": 5 if self.verbose else 0,
             "sb": "yes",
             "mu_strategy": self.mu_strategy,
+            "mumps_pivot_order": PIVOT_ORDERS[self.pivot_order],
         }
         if warm:
             ipopt.update(WARM_START_OPTIONS)
@@ -195,6 +211,10 @@ class PacingOptimizer:
     parameter value alike.
     """
 
+    AUTO_COMPILES = False
+    """Whether ``IpoptSettings(compile="auto")`` compiles on a cache miss: not for one rider,
+    whose NLP solves in the VM in less time than its compile takes."""
+
     def __init__(
         self,
         problem: Problem,
@@ -252,7 +272,7 @@ class PacingOptimizer:
         self.statement = self.state(problem)
         self.transcription = Transcription(self.statement, self.method)
         nlp = self.transcription.nlp
-        self.library = library_for(nlp, self.settings.compile)
+        self.library = library_for(nlp, self.settings.compile, auto_compiles=self.AUTO_COMPILES)
         """The compiled library the NLP is evaluated with, or None (CasADi's VM)."""
         options = solver_options(self.settings.options(), self.library)
         self.solver = ca.nlpsol("pacing", "ipopt", self.library or nlp, options)

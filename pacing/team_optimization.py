@@ -25,10 +25,11 @@ from pacing.team_result import TeamPacing, team_pacing
 
 __all__ = ["TEAM_SETTINGS", "TeamOptimizer", "default_plan", "optimize_team_plan"]
 
-TEAM_SETTINGS = IpoptSettings(expand=True)
-"""IPOPT's settings for a team: the NLP expanded to one SX graph (about 15 s to build for a
-squad of four, then 42 iterations of about 85 ms for the default plan, against 104 of about
-110 ms unexpanded; benchmarks/README.md)."""
+TEAM_SETTINGS = IpoptSettings(expand=True, pivot_order="amd")
+"""IPOPT's settings for a team. The NLP is compiled on a cache miss (:attr:`TeamOptimizer.
+AUTO_COMPILES`); without a compiler it is expanded to one SX graph for CasADi's VM. MUMPS
+orders the KKT matrix by AMD, which its default ordering solved more slowly (measured on the
+built-in squad's default plan, benchmarks/README.md)."""
 
 PULL_OFF_GUESS_M = 3000.0
 """Where :func:`default_plan` lets the fourth rider pull off [m] (squads do it at 2.5-3.3 km)."""
@@ -64,6 +65,12 @@ class TeamOptimizer(PacingOptimizer):
     change any number (masses, CdA, CP, W', gears, drafting factors, the change cost, the
     air) between solves.
     """
+
+    AUTO_COMPILES = True
+    """``IpoptSettings(compile="auto")`` compiles a team's NLP on a cache miss when there is a
+    compiler: the compile (about 25 s for the built-in squad, once per squad size, power-limit
+    models, event and track) costs about what expanding it for the VM does at every build
+    (about 15 s), and the compiled NLP then builds in a tenth of a second and solves faster."""
 
     def __init__(
         self,

@@ -221,10 +221,41 @@ def test_a_failing_compile_falls_back_to_the_vm(monkeypatch):
 
 
 @NEEDS_GCC
+def test_a_build_that_waited_for_another_finds_its_entry(built, monkeypatch):
+    # the second of two processes missing one entry waits for the first's lock, then finds
+    # the entry the first stored: it must not compile again
+    entry = _install(built)
+
+    def compile_again(*args):
+        raise AssertionError("compiled an entry the cache holds")
+
+    monkeypatch.setattr(nlp_cache, "_compile", compile_again)
+    nlp = _optimizer("no").transcription.nlp
+    assert nlp_cache.build_library(nlp, built[1]) == str(entry)
+
+
+@NEEDS_GCC
+def test_auto_compiles_a_miss_only_for_an_nlp_that_asks(monkeypatch):
+    made = []
+    monkeypatch.setattr(nlp_cache, "build_library", lambda nlp, key: made.append(key) or "lib")
+    nlp = _optimizer("no").transcription.nlp
+    assert nlp_cache.library_for(nlp, "auto") is None and made == []
+    assert nlp_cache.library_for(nlp, "auto", auto_compiles=True) == "lib"
+    assert nlp_cache.library_for(nlp, "no", auto_compiles=True) is None and len(made) == 1
+
+
+def test_a_team_asks_auto_to_compile_and_one_rider_does_not():
+    from pacing.team_optimization import TeamOptimizer
+
+    assert TeamOptimizer.AUTO_COMPILES and not PacingOptimizer.AUTO_COMPILES
+
+
+@NEEDS_GCC
 def test_clear_removes_entries_and_leftovers(built):
     entry = _install(built)
     leftover = entry.parent / ".build-stopped"
     leftover.mkdir()
+    (entry.parent / f"{nlp_cache.LOCK_PREFIX}{built[1]}").touch()  # a build's lock
     assert sorted(e.complete for e in nlp_cache.cache_entries()) == [False, True]
     assert nlp_cache.clear_cache() == 2
     assert list(entry.parent.iterdir()) == []

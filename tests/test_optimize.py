@@ -189,11 +189,19 @@ def test_bad_collocation(kwargs, message):
         ({"max_iterations": True}, r"ipopt.max_iterations must be in \[1, 100000\]"),
         ({"tolerance": 0.0}, "ipopt.tolerance"),
         ({"mu_strategy": "probing"}, "ipopt.mu_strategy must be 'monotone' or 'adaptive'"),
+        ({"pivot_order": "nested"}, r"ipopt.pivot_order must be one of auto, amd, .*'nested'"),
     ],
 )
 def test_bad_ipopt_settings(kwargs, message):
     with pytest.raises(ValueError, match=message):
         IpoptSettings(**kwargs)
+
+
+def test_pivot_order_reaches_mumps_by_its_number():
+    # IPOPT's mumps_pivot_order: 0 AMD, 7 MUMPS's own choice (IPOPT's default)
+    assert IpoptSettings().options()["ipopt"]["mumps_pivot_order"] == 7
+    assert IpoptSettings(pivot_order="amd").options()["ipopt"]["mumps_pivot_order"] == 0
+    assert IpoptSettings(pivot_order="metis").options()["ipopt"]["mumps_pivot_order"] == 5
 
 
 def test_start_phase_must_lie_on_home_straight():

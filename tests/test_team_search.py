@@ -15,7 +15,7 @@ from pacing.team_search import change_moves, first_order_gain, optimize_team
 from pacing.team_sensitivity import team_sensitivities
 from pacing.team_simulation import replay_optimum, simulate_team
 
-FAST = IpoptSettings()
+FAST = IpoptSettings(pivot_order="amd")
 MESH = Collocation(intervals=16)
 
 
