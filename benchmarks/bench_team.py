@@ -2,22 +2,27 @@
 
     python benchmarks/bench_team.py
 
-Prints a Markdown table for benchmarks/README.md: building the team NLP (expanded and not),
-one solve of a given plan (order, turns, pull-off), the full search over turns, pull-off and
-orders (:func:`pacing.team_search.optimize_team`), the replay of the optimum, and the
-optimum's figures against published ones. The machine's load average is printed beside them
-(other jobs slow every figure).
+Prints a Markdown table for benchmarks/README.md: building the team NLP (compiled into an
+empty cache, then from the cache; expanded and unexpanded for CasADi's VM), one solve of a
+given plan (order, turns, pull-off) each way, the full search over turns, pull-off and
+orders (:func:`pacing.team_search.optimize_team`) with every solve's time, the replay of the
+optimum, and the optimum's figures against published ones. The machine's load average is
+printed beside them (other jobs slow every figure). The cache is a temporary directory, so
+the user's is neither used nor filled.
 """
 
+import dataclasses
 import os
 import platform
+import statistics
+import tempfile
+import time
 
 import casadi as ca
 from _timing import once  # benchmarks/_timing.py
 
 import pacing
-from pacing.optimization import IpoptSettings
-from pacing.team_optimization import TeamOptimizer, default_plan
+from pacing.team_optimization import TEAM_SETTINGS, TeamOptimizer, default_plan
 from pacing.team_search import optimize_team
 from pacing.team_simulation import replay_optimum
 
@@ -27,29 +32,53 @@ def row(name, value):
 
 
 def main():
+    os.environ["PACING_CACHE_DIR"] = tempfile.mkdtemp(prefix="pacing-bench-team-")
     problem = pacing.load_problem("team-pursuit")
     plan = default_plan(problem)
     print(f"Python {platform.python_version()}, CasADi {ca.__version__}, {os.cpu_count()} cores")
     print(f"load average before: {os.getloadavg()[0]:.2f}\n")
     print("| measurement | value |\n|---|---|")
-    for expand in (False, True):
-        build, optimizer = once(
-            lambda e=expand: TeamOptimizer(problem, solver=IpoptSettings(expand=e))
-        )
+    settings = {
+        "compiled, empty cache (the default)": TEAM_SETTINGS,
+        "compiled, from the cache (the default)": TEAM_SETTINGS,
+        "VM, expanded (without a compiler)": dataclasses.replace(TEAM_SETTINGS, compile="no"),
+        "VM, unexpanded": dataclasses.replace(TEAM_SETTINGS, compile="no", expand=False),
+    }
+    builds = {}
+    for label, solver in settings.items():
+        build, optimizer = once(lambda s=solver: TeamOptimizer(problem, solver=s))
+        builds[label] = build
         solve, ride = once(lambda o=optimizer: o.solve(plan))
-        label = "expanded (default)" if expand else "unexpanded"
         row(f"build, {label}", f"{build:.2f} s")
         row(
             f"one plan (the default plan), {label}",
             f"{solve:.2f} s, {ride.solver.iterations} iterations, {ride.finish_time_s:.3f} s",
         )
+    compile_s = next(iter(builds.values()))
+    optimizer = TeamOptimizer(problem)  # compiled, from the cache
+    times = []
+    solve = optimizer.solve
+
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        ride = solve(*args, **kwargs)
+        times.append((time.perf_counter() - start, ride.solver.iterations))
+        return ride
+
+    optimizer.solve = timed
     wall, search = once(lambda: optimize_team(problem, optimizer=optimizer))
     best = search.best
     row(
-        "full search (turns, pull-off, 3 other orders), built NLP reused",
+        "full search (regular plans, turns, pull-off, 3 other orders), compiled NLP from the cache",
         f"{wall:.1f} s, {search.solves} solves, {best.finish_time_s:.3f} s",
     )
-    row("full search including the build", f"{wall + optimizer.build_s:.1f} s")
+    seconds, iterations = zip(*times, strict=True)
+    row(
+        "a solve in the search: min / median / max",
+        f"{min(seconds):.2f} / {statistics.median(seconds):.2f} / {max(seconds):.2f} s, "
+        f"{min(iterations)}-{max(iterations)} iterations",
+    )
+    row("full search after a compile into an empty cache", f"{wall + compile_s:.1f} s")
     replay_s, replay = once(lambda: replay_optimum(best))
     row(
         "replay of the optimum (RK4, dt 0.02 s)",

@@ -10,14 +10,18 @@ of the re-solved gain (measured: 0.916 s estimated against 0.927 s, -0.857 s aga
 
 :func:`optimize_team` therefore
 
-1. moves changes: from the plan, every change one segment earlier or later is ranked by its
+1. searches the *regular* plans squads ride (:func:`periodic_plan`: each rider's turns of
+   one length, the starter's first turn of its own): every change of one rider's length or
+   the first turn's by one segment is ranked by first order and the best two re-solved,
+   until neither is faster;
+2. moves changes: from the plan, every change one segment earlier or later is ranked by its
    first-order gain; the best gain of every change with a gain at all is applied at once and
    the plan re-solved; if it is not faster, the single best move alone; it stops when
    neither is faster;
-2. moves the pull-off one turn earlier and later (re-solved, as the first order misleads
-   there) and goes back to 1 while that helps;
-3. ranks the other orders of the riders by first order and re-solves the best few, keeping
-   the fastest, and searches its turns as in 1.
+3. moves the pull-off one turn earlier and later (re-solved, as the first order misleads
+   there) and goes back to 2 while that helps;
+4. ranks the other orders of the riders by first order and re-solves the best few, keeping
+   the fastest, and searches its turns as in 2.
 """
 
 from __future__ import annotations
@@ -36,10 +40,21 @@ from pacing.team import TurnPlan
 from pacing.team_optimization import TeamOptimizer, default_plan
 from pacing.team_result import TeamPacing
 
-__all__ = ["TeamSearch", "change_moves", "first_order_gain", "optimize_team"]
+__all__ = [
+    "TeamSearch",
+    "change_moves",
+    "first_order_gain",
+    "optimize_team",
+    "periodic_plan",
+    "plan_shape",
+]
 
 ORDERS_TRIED = 3
 """Orders besides the first that :func:`optimize_team` re-solves (the best by first order)."""
+SHAPES_TRIED = 2
+"""Regular plans re-solved in each round of step 1 (the best by first order)."""
+LONGEST_TURN = 4
+"""Longest turn of a regular plan [segments]: two laps."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +97,71 @@ def change_moves(plan: TurnPlan) -> list[tuple[int, int, TurnPlan]]:
     return out
 
 
+def periodic_plan(
+    order: tuple[int, ...],
+    first: int,
+    lengths: tuple[int, ...],
+    segments: int,
+    pull_off: tuple[int, int] | None = None,
+) -> TurnPlan:
+    """The regular plan of a squad: each rider's turns of one length.
+
+    Rider ``i`` leads ``lengths[i]`` segments a turn, the starter ``first`` in the first
+    turn; the last turn ends at the finish (``segments`` in all). ``pull_off = (rider, at)``:
+    that rider pulls off at the end of their turn that ends nearest ``at`` segments from the
+    start (nobody if that turn would end the race).
+    """
+    line, turns, off = list(order), [], None
+    while sum(turns) < segments:
+        leader = line[0]
+        turns.append(min(first if not turns else lengths[leader], segments - sum(turns)))
+        end = sum(turns)
+        if off is None and pull_off is not None and leader == pull_off[0] and end < segments:
+            rotation = sum(lengths[r] for r in line)  # to the end of their next turn
+            if abs(end - pull_off[1]) <= abs(end + rotation - pull_off[1]):
+                off = len(turns) - 1
+                line.pop(0)
+                continue
+        line.append(line.pop(0))
+    return TurnPlan(tuple(order), tuple(turns), off)
+
+
+def plan_shape(plan: TurnPlan) -> tuple[int, tuple[int, ...]]:
+    """``(first, lengths)`` of the regular plan nearest ``plan``.
+
+    Its first turn, and each rider's commonest length of the turns between the first and the
+    last (2 segments, a lap, for a rider with none).
+    """
+    leaders, riders = plan.leaders(), len(plan.order)
+    lengths = []
+    for rider in range(riders):
+        own = [t for k, (t, r) in enumerate(zip(plan.turns, leaders, strict=True))
+               if r == rider and 0 < k < len(plan.turns) - 1]  # fmt: skip
+        lengths.append(max(set(own), key=own.count) if own else 2)
+    return plan.turns[0], tuple(lengths)
+
+
+def _shape_moves(plan: TurnPlan, segments: int) -> list[TurnPlan]:
+    """The regular plans one segment from ``plan``'s shape.
+
+    In the first turn or one rider's length; the same rider pulls off nearest the same
+    distance.
+    """
+    first, lengths = plan_shape(plan)
+    at = None
+    if plan.pull_off is not None:
+        at = (plan.leaders()[plan.pull_off], sum(plan.turns[: plan.pull_off + 1]))
+    out = []
+    for step in (-1, 1):
+        if 1 <= first + step <= LONGEST_TURN:
+            out.append(periodic_plan(plan.order, first + step, lengths, segments, at))
+        for i in range(len(lengths)):
+            if 1 <= lengths[i] + step <= LONGEST_TURN:
+                moved = (*lengths[:i], lengths[i] + step, *lengths[i + 1 :])
+                out.append(periodic_plan(plan.order, first, moved, segments, at))
+    return [q for q in out if q.pull_off is not None or plan.pull_off is None]
+
+
 class _Search:
     """The search's state: the optimiser, the best ride, every plan solved."""
 
@@ -108,8 +188,20 @@ class _Search:
             return ride
         return None
 
+    def shapes(self) -> None:
+        """Step 1: regular plans, one rider's turn length (or the first turn's) at a time."""
+        segments = self.optimizer.layout.segments
+        while True:
+            best = self.best
+            moves = sorted(
+                _shape_moves(best.plan, segments),
+                key=lambda q: first_order_gain(self.optimizer, best, q),
+            )
+            if not any(self.solve(q) is not None for q in moves[:SHAPES_TRIED]):
+                return
+
     def turns(self) -> None:
-        """Step 1: move changes while the first order finds a gain that re-solving confirms."""
+        """Step 2: move changes while the first order finds a gain that re-solving confirms."""
         while True:
             best = self.best
             ranked = sorted(
@@ -129,7 +221,7 @@ class _Search:
                 return
 
     def pull_off(self) -> bool:
-        """Step 2: the pull-off one turn earlier or later; True if one was faster."""
+        """Step 3: the pull-off one turn earlier or later; True if one was faster."""
         plan = self.best.plan
         if plan.pull_off is None:
             return False
@@ -203,6 +295,7 @@ def optimize_team(
             build_s=optimizer.build_s,
             wall_s=time.perf_counter() - t0,
         )
+    search.shapes()
     search.turns()
     while search.pull_off():
         search.turns()

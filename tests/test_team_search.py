@@ -11,7 +11,13 @@ from pacing.optimization import IpoptSettings
 from pacing.team import Team, TurnPlan
 from pacing.team_optimization import TeamOptimizer, default_plan, with_drafting
 from pacing.team_schedule import plan_from_laps
-from pacing.team_search import change_moves, first_order_gain, optimize_team
+from pacing.team_search import (
+    change_moves,
+    first_order_gain,
+    optimize_team,
+    periodic_plan,
+    plan_shape,
+)
 from pacing.team_sensitivity import team_sensitivities
 from pacing.team_simulation import replay_optimum, simulate_team
 
@@ -83,6 +89,31 @@ def test_first_order_gain_of_moving_a_change_is_close(short):
     actual = optimizer.solve(plan).finish_time_s - ride.finish_time_s
     assert estimate == pytest.approx(actual, rel=0.2, abs=0.02)
     optimizer.solve(ride.plan)  # leave the module's optimiser as it was
+
+
+def test_regular_plans_by_hand():
+    # A, B, C a lap (2 segments) a turn, D one and a half, A's first turn a lap: a rotation
+    # is 9 segments, so D's third turn ends at 27, where D is to pull off; 3 laps are left
+    plan = periodic_plan((0, 1, 2, 3), 2, (2, 2, 2, 3), 33, pull_off=(3, 27))
+    assert plan == TurnPlan((0, 1, 2, 3), (2, 2, 2, 3) * 3 + (2, 2, 2), pull_off=11)
+    assert plan.leaders()[11] == 3
+    # D's turns end at 8, 16, 24: 16 and 24 are as near 20, the earlier is taken
+    assert periodic_plan((0, 1, 2, 3), 2, (2,) * 4, 33, pull_off=(3, 20)).pull_off == 7
+    # two riders, B starting: 3, then A 1, B 2, A 1 (cut at the finish's 7)
+    assert periodic_plan((1, 0), 3, (1, 2), 7).turns == (3, 1, 2, 1)
+    # the default plan is the regular plan of a first turn of 3 and one-lap turns
+    problem = pacing.load_problem("team-pursuit")
+    start = default_plan(problem)
+    first, lengths = plan_shape(start)
+    assert (first, lengths) == (3, (2, 2, 2, 2))
+    at = (start.leaders()[start.pull_off], sum(start.turns[: start.pull_off + 1]))
+    assert periodic_plan(start.order, first, lengths, 33, at) == start
+
+
+def test_plan_shape_takes_each_riders_commonest_turn():
+    # leaders A B C D A B C D ...: A's inner turns 1, 1, 2; D's 3, 3, 2 (its last excluded)
+    plan = TurnPlan((0, 1, 2, 3), (3, 2, 2, 3, 1, 2, 2, 3, 1, 2, 2, 2, 2, 2, 2, 2))
+    assert plan_shape(plan) == (3, (1, 2, 2, 3))
 
 
 def test_a_stronger_rider_leads_longer():
