@@ -18,8 +18,8 @@ of the re-solved gain (measured: 0.916 s estimated against 0.927 s, -0.857 s aga
    first-order gain; the best gain of every change with a gain at all is applied at once and
    the plan re-solved; if it is not faster, the single best move alone; it stops when
    neither is faster;
-3. moves the pull-off one turn earlier and later (re-solved, as the first order misleads
-   there) and goes back to 2 while that helps;
+3. moves the pull-off one turn earlier and later, and one rotation (re-solved, as the
+   first order misleads there), and goes back to 2 while that helps;
 4. ranks the other orders of the riders by first order and re-solves the best few, keeping
    the fastest, and searches its turns as in 2.
 """
@@ -28,6 +28,11 @@ from __future__ import annotations
 
 import itertools
 import math
+import multiprocessing
+import os
+import signal
+import sys
+import threading
 import time
 from dataclasses import dataclass
 
@@ -47,6 +52,7 @@ __all__ = [
     "optimize_team",
     "periodic_plan",
     "plan_shape",
+    "solve_plans",
 ]
 
 ORDERS_TRIED = 3
@@ -165,28 +171,32 @@ def _shape_moves(plan: TurnPlan, segments: int) -> list[TurnPlan]:
 class _Search:
     """The search's state: the optimiser, the best ride, every plan solved."""
 
-    def __init__(self, optimizer: TeamOptimizer, budget: int):
-        self.optimizer, self.budget = optimizer, budget
+    def __init__(self, optimizer: TeamOptimizer, budget: int, workers: int | None):
+        self.optimizer, self.budget, self.workers = optimizer, budget, workers
         self.tried: list[tuple[TurnPlan, float]] = []
         self.best: TeamPacing | None = None
         self.last: TeamPacing | None = None
         """The ride of the last solve, converged or not."""
 
-    def solve(self, plan: TurnPlan) -> TeamPacing | None:
-        """Solve ``plan``; return its ride if it is the fastest so far (then kept), else None.
+    def solve(self, *plans: TurnPlan | None) -> bool:
+        """Solve the ``plans`` not tried yet, at once; True if one is the fastest so far.
 
-        Every solve starts from the statement's guess, which took fewer iterations than a
-        warm start from the last plan (:meth:`TeamOptimizer.solve`).
+        The fastest is then kept as :attr:`best`. Every solve starts from the statement's
+        guess, which took fewer iterations than a warm start from the last plan
+        (:meth:`TeamOptimizer.solve`).
         """
-        if len(self.tried) >= self.budget or any(plan == p for p, _ in self.tried):
-            return None
-        ride = self.optimizer.solve(plan)
-        self.last = ride
-        self.tried.append((plan, ride.finish_time_s if ride.success else math.nan))
-        if ride.success and (self.best is None or ride.finish_time_s < self.best.finish_time_s):
-            self.best = ride
-            return ride
-        return None
+        new: list[TurnPlan] = []
+        for plan in plans:
+            if plan is not None and plan not in new and all(plan != p for p, _ in self.tried):
+                new.append(plan)
+        new = new[: max(0, self.budget - len(self.tried))]
+        found = False
+        for plan, ride in zip(new, solve_plans(self.optimizer, new, self.workers), strict=True):
+            self.last = ride
+            self.tried.append((plan, ride.finish_time_s if ride.success else math.nan))
+            if ride.success and (self.best is None or ride.finish_time_s < self.best.finish_time_s):
+                self.best, found = ride, True
+        return found
 
     def shapes(self) -> None:
         """Step 1: regular plans, one rider's turn length (or the first turn's) at a time."""
@@ -197,11 +207,15 @@ class _Search:
                 _shape_moves(best.plan, segments),
                 key=lambda q: first_order_gain(self.optimizer, best, q),
             )
-            if not any(self.solve(q) is not None for q in moves[:SHAPES_TRIED]):
+            if not self.solve(*moves[:SHAPES_TRIED]):
                 return
 
     def turns(self) -> None:
-        """Step 2: move changes while the first order finds a gain that re-solving confirms."""
+        """Step 2: move changes while the first order finds a gain that re-solving confirms.
+
+        The best move of every change with a gain, applied together, and the single best
+        move are solved at once.
+        """
         while True:
             best = self.best
             ranked = sorted(
@@ -214,23 +228,77 @@ class _Search:
             chosen: dict[int, int] = {}
             for _, j, step, _ in gains:
                 chosen.setdefault(j, step)
-            combined = _combined(best.plan, chosen)
-            if combined is not None and self.solve(combined) is not None:
-                continue
-            if self.solve(gains[0][3]) is None:
+            if not self.solve(_combined(best.plan, chosen), gains[0][3]):
                 return
 
     def pull_off(self) -> bool:
-        """Step 3: the pull-off one turn earlier or later; True if one was faster."""
+        """Step 3: the pull-off moved; True if that was faster.
+
+        One turn earlier or later (the rider before or after pulls off instead), and a
+        rotation earlier or later (the same rider, a turn of theirs before or after).
+        """
         plan = self.best.plan
         if plan.pull_off is None:
             return False
-        found = False
-        for k in (plan.pull_off - 1, plan.pull_off + 1):
-            if 0 <= k < len(plan.turns) - 1:
-                moved = TurnPlan(plan.order, plan.turns, k)
-                found |= self.solve(moved) is not None
-        return found
+        riders = len(plan.order)
+        moved = [
+            TurnPlan(plan.order, plan.turns, k)
+            for k in (plan.pull_off + step for step in (-1, 1, -riders, riders))
+            if 0 <= k < len(plan.turns) - 1
+        ]
+        return self.solve(*moved)
+
+
+_FORKED: list[TeamOptimizer] = []
+"""The optimiser a forked worker of :func:`solve_plans` solves with (the parent's, copied)."""
+
+
+def _solve_forked(plan: TurnPlan) -> TeamPacing:
+    return _FORKED[0].solve(plan)
+
+
+def _leave_interrupts_to_parent() -> None:
+    """A worker ignores Ctrl-C: the parent stops the pool (and raises KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _can_fork() -> bool:
+    """Whether worker processes may be forked from this one: Linux, one thread only."""
+    return sys.platform.startswith("linux") and threading.active_count() == 1
+
+
+def solve_plans(
+    optimizer: TeamOptimizer, plans: list[TurnPlan], workers: int | None = None
+) -> list[TeamPacing]:
+    """The rides of ``plans``, solved at once in forked copies of this process if it can.
+
+    A forked worker holds the built (or compiled) NLP already, so nothing is built again.
+    With one plan, ``workers=1``, or where forking is not safe (not Linux, or a process
+    with threads, a notebook's kernel say), the plans are solved one after another; the
+    rides are the same either way.
+
+    Parameters
+    ----------
+    optimizer : TeamOptimizer
+        The squad's optimiser.
+    plans : list of TurnPlan
+        The plans to solve.
+    workers : int, optional
+        Processes at once (default: one per core).
+    """
+    workers = min(len(plans), workers or os.cpu_count() or 1)
+    if workers < 2 or not _can_fork():
+        return [optimizer.solve(plan) for plan in plans]
+    _FORKED[:] = [optimizer]
+    pool = multiprocessing.get_context("fork").Pool(workers, _leave_interrupts_to_parent)
+    try:
+        rides = pool.map(_solve_forked, plans, chunksize=1)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+        _FORKED.clear()
+    return rides
 
 
 def _combined(plan: TurnPlan, chosen: dict[int, int]) -> TurnPlan | None:
@@ -245,13 +313,21 @@ def _combined(plan: TurnPlan, chosen: dict[int, int]) -> TurnPlan | None:
 
 
 def _orders(optimizer: TeamOptimizer, ride: TeamPacing, count: int) -> list[TurnPlan]:
-    """The ``count`` other orders of ``ride``'s plan with the best first-order gains."""
-    plan = ride.plan
-    others = [
-        TurnPlan(order, plan.turns, plan.pull_off)
-        for order in itertools.permutations(range(len(plan.order)))
-        if order != plan.order
-    ]
+    """The ``count`` other orders of ``ride``'s plan with the best first-order gains.
+
+    Orders that only swap riders of the same values (four copies of one rider, say) are the
+    same race, and are left out.
+    """
+    plan, riders = ride.plan, ride.problem.team.riders
+    same = [next(j for j, o in enumerate(riders) if (o.rider, o.bike) == (r.rider, r.bike))
+            for r in riders]  # fmt: skip
+    seen = {tuple(same[i] for i in plan.order)}
+    others = []
+    for order in itertools.permutations(range(len(plan.order))):
+        key = tuple(same[i] for i in order)
+        if key not in seen:
+            seen.add(key)
+            others.append(TurnPlan(order, plan.turns, plan.pull_off))
     others.sort(key=lambda q: first_order_gain(optimizer, ride, q))
     return others[:count]
 
@@ -265,6 +341,7 @@ def optimize_team(
     orders: int = ORDERS_TRIED,
     max_solves: int = 60,
     optimizer: TeamOptimizer | None = None,
+    workers: int | None = None,
 ) -> TeamSearch:
     """The fastest turn plan of ``problem``'s team and its ride (see the module's steps).
 
@@ -282,11 +359,14 @@ def optimize_team(
         Most NLP solves of the whole search.
     optimizer : TeamOptimizer, optional
         A built optimiser for this squad (its build time is then not counted again).
+    workers : int, optional
+        Plans solved at once in each step (:func:`solve_plans`; default one per core, 1:
+        one after another). The plans and the ride found do not depend on it.
     """
     check_problem("optimize_team", problem)
     t0 = time.perf_counter()
     optimizer = optimizer or TeamOptimizer(problem, method, solver=solver)
-    search = _Search(optimizer, max_solves)
+    search = _Search(optimizer, max_solves, workers)
     search.solve(plan or default_plan(problem))
     if search.best is None:  # no search from a failed solve: its ride says why (success False)
         return TeamSearch(
@@ -300,8 +380,7 @@ def optimize_team(
     while search.pull_off():
         search.turns()
     start = search.best
-    for other in _orders(optimizer, start, orders):
-        search.solve(other)
+    search.solve(*_orders(optimizer, start, orders))
     if search.best is not start:
         search.turns()
     return TeamSearch(
