@@ -12,11 +12,13 @@ from pacing.team import Team, TurnPlan
 from pacing.team_optimization import TeamOptimizer, default_plan, with_drafting
 from pacing.team_schedule import plan_from_laps
 from pacing.team_search import (
+    _orders,
     change_moves,
     first_order_gain,
     optimize_team,
     periodic_plan,
     plan_shape,
+    solve_plans,
 )
 from pacing.team_sensitivity import team_sensitivities
 from pacing.team_simulation import replay_optimum, simulate_team
@@ -114,6 +116,28 @@ def test_plan_shape_takes_each_riders_commonest_turn():
     # leaders A B C D A B C D ...: A's inner turns 1, 1, 2; D's 3, 3, 2 (its last excluded)
     plan = TurnPlan((0, 1, 2, 3), (3, 2, 2, 3, 1, 2, 2, 3, 1, 2, 2, 2, 2, 2, 2, 2))
     assert plan_shape(plan) == (3, (1, 2, 2, 3))
+
+
+def test_plans_solved_at_once_are_the_plans_solved_one_after_another(short):
+    _, optimizer, ride = short
+    plans = [ride.plan] + [plan for _, _, plan in change_moves(ride.plan)[:2]]
+    together = solve_plans(optimizer, plans, workers=2)  # forked workers (Linux)
+    alone = solve_plans(optimizer, plans, workers=1)
+    assert [r.plan for r in together] == plans
+    assert [r.finish_time_s for r in together] == [r.finish_time_s for r in alone]
+    assert together[0].finish_time_s == ride.finish_time_s
+
+
+def test_orders_that_swap_identical_riders_are_not_tried_again(short):
+    problem, optimizer, ride = short
+    team = problem.team
+    copies = tuple(dataclasses.replace(team.riders[0], name=n) for n in "ABCD")
+    twins = (*copies[:2], *team.riders[2:])
+    for members, distinct in ((team.riders, 24), (twins, 12), (copies, 1)):
+        squad = dataclasses.replace(problem, team=dataclasses.replace(team, riders=members))
+        relabelled = dataclasses.replace(ride, problem=squad)
+        # every other order that is another race: 4!, 4!/2! or 1 in all
+        assert len(_orders(optimizer, relabelled, 100)) == distinct - 1
 
 
 def test_a_stronger_rider_leads_longer():
