@@ -85,7 +85,9 @@ _HESSIAN = "nlp_hess_l"
 _UNAVAILABLE: list[str] = []
 """Why this process compiles no NLP (no gcc, a failed compile), once it is known."""
 LOCK_PREFIX = ".lock-"
-"""Name of an entry's build lock, before its key (a build waits for another's)."""
+"""Name of an entry's build lock (a directory), before its key: a build waits for another's."""
+LOCK_POLL_S = 0.2
+"""How often a build waiting for another's lock looks again [s]."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -290,23 +292,27 @@ def build_library(nlp: dict[str, ca.MX], key: str | None = None) -> str:
 
 @contextlib.contextmanager
 def _exclusive(path: str):
-    """Hold an exclusive lock on the file ``path`` (made if need be) where there are locks.
+    """Hold the build lock ``path``: a directory only one process can make at a time.
 
     So two processes missing the same entry compile it once: the second waits, then finds
-    it. Without ``fcntl`` (Windows) both compile, and the last ``os.replace`` wins, which is
-    as good. The lock files stay (empty) until :func:`clear_cache`.
+    the entry. A lock older than :data:`COMPILE_TIMEOUT_S` was left by a process that was
+    killed, and is taken over.
     """
-    try:
-        import fcntl
-    except ImportError:
-        yield
-        return
-    with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
+    while True:
         try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+            os.mkdir(path)
+            break
+        except FileExistsError:
+            with contextlib.suppress(OSError):  # released meanwhile: try again at once
+                if time.time() - os.stat(path).st_mtime > COMPILE_TIMEOUT_S:
+                    os.rmdir(path)
+                    continue
+            time.sleep(LOCK_POLL_S)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.rmdir(path)
 
 
 def compile_unavailable() -> str | None:
@@ -369,7 +375,7 @@ class CacheEntry:
     modified: float
     """Modification time [s since the epoch]."""
     complete: bool
-    """False for a build directory left by a stopped process."""
+    """False for a build directory or lock left by a stopped process."""
 
 
 def cache_entries() -> list[CacheEntry]:
@@ -381,7 +387,7 @@ def cache_entries() -> list[CacheEntry]:
     for name in sorted(os.listdir(directory)):
         path = os.path.join(directory, name)
         complete = name.startswith("nlp-") and name.endswith(SUFFIX)
-        if not (complete or name.startswith(".build-")):
+        if not (complete or name.startswith((".build-", LOCK_PREFIX))):
             continue
         try:
             status = os.stat(path)
@@ -392,15 +398,7 @@ def cache_entries() -> list[CacheEntry]:
 
 
 def clear_cache() -> int:
-    """Remove every library and leftover build directory of the cache; how many.
-
-    The build locks go too (they are not counted).
-    """
-    directory = cache_directory()
-    for name in os.listdir(directory) if os.path.isdir(directory) else ():
-        if name.startswith(LOCK_PREFIX):
-            with contextlib.suppress(OSError):
-                os.remove(os.path.join(directory, name))
+    """Remove every library and leftover build directory of the cache; how many."""
     removed = 0
     for entry in cache_entries():
         try:

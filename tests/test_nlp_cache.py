@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import casadi as ca
@@ -234,6 +235,17 @@ def test_a_build_that_waited_for_another_finds_its_entry(built, monkeypatch):
     assert nlp_cache.build_library(nlp, built[1]) == str(entry)
 
 
+def test_a_lock_left_by_a_killed_build_is_taken_over(tmp_path, monkeypatch):
+    lock = tmp_path / "lock"
+    lock.mkdir()
+    old = time.time() - nlp_cache.COMPILE_TIMEOUT_S - 60
+    os.utime(lock, (old, old))
+    monkeypatch.setattr(nlp_cache, "LOCK_POLL_S", 10.0)  # a wait would show as a slow test
+    with nlp_cache._exclusive(str(lock)):
+        assert lock.is_dir()  # held, by this process now
+    assert not lock.exists()  # and released
+
+
 @NEEDS_GCC
 def test_auto_compiles_a_miss_only_for_an_nlp_that_asks(monkeypatch):
     made = []
@@ -255,9 +267,9 @@ def test_clear_removes_entries_and_leftovers(built):
     entry = _install(built)
     leftover = entry.parent / ".build-stopped"
     leftover.mkdir()
-    (entry.parent / f"{nlp_cache.LOCK_PREFIX}{built[1]}").touch()  # a build's lock
-    assert sorted(e.complete for e in nlp_cache.cache_entries()) == [False, True]
-    assert nlp_cache.clear_cache() == 2
+    (entry.parent / f"{nlp_cache.LOCK_PREFIX}{built[1]}").mkdir()  # a killed build's lock
+    assert sorted(e.complete for e in nlp_cache.cache_entries()) == [False, False, True]
+    assert nlp_cache.clear_cache() == 3
     assert list(entry.parent.iterdir()) == []
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -93,6 +94,15 @@ def test_plot_and_csv_are_written(plan_run):
     _, _, _, paths = plan_run
     assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert paths["csv"].read_text().count("\n") > 100
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no gcc on PATH")
+def test_cache_build_compiles_the_team_nlp(capsys, plan_run):
+    # plan_run's optimize compiled it into the session's cache already (or another worker's
+    # test did: one cache for the run): building it again finds it, and optimize used it
+    assert "(compiled NLP)" in plan_run[1]
+    status, out, _ = run(capsys, "cache", "build", "--problem", "team-pursuit")
+    assert status == 0 and out.startswith("already cached: ")
 
 
 def test_turns_need_a_team(capsys, tmp_path):

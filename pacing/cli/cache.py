@@ -31,7 +31,12 @@ def _build(args) -> int:
     problem = load_problem(args.problem, args.overrides)
     settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}
     method = Collocation(**{k: v for k, v in settings.items() if v is not None})
-    optimizer = PacingOptimizer(problem, method, solver=IpoptSettings(compile="no"))
+    if problem.team is None:
+        optimizer = PacingOptimizer(problem, method, solver=IpoptSettings(compile="no"))
+    else:  # the team pursuit's NLP, one for every plan of the squad
+        from pacing.team_optimization import TeamOptimizer
+
+        optimizer = TeamOptimizer(problem, method, solver=IpoptSettings(compile="no"))
     nlp = optimizer.transcription.nlp
     key = nlp_key(nlp)
     found = cached_library(key)

@@ -27,7 +27,7 @@ DEGREES = (1, 9)
 """Range of ``--degree``: :class:`pacing.collocation.Collocation`'s ``degree``."""
 ITERATIONS = (1, 100000)
 """Range of ``--max-iterations``: :class:`pacing.optimization.IpoptSettings`'s limit."""
-AUTO_HELP = "auto (default): if it is cached, else the VM"
+AUTO_HELP = "auto (default): if it is cached, else the VM (a team pursuit: compiled on a miss)"
 
 
 def run(args) -> int:
@@ -239,13 +239,17 @@ def _print_summary(result) -> None:
     empty = summary["w_prime_empty_from_m"]
     when = f"empty from {empty:.0f} m" if empty is not None else "not emptied"
     print(f"  W' balance at the line {summary['w_prime_final_j']:.0f} J ({when})")
-    sol = result.solver
-    print(
+    print(solver_line(result.solver))
+    for note in result.warnings:
+        print(f"  warning: {note}")
+
+
+def solver_line(sol) -> str:
+    """The solver's summary line: status, iterations, build and solve times."""
+    return (
         f"  solver: {sol.status}, {sol.iterations} iterations, build {sol.build_s:.2f} s, "
         f"solve {sol.solve_s:.2f} s" + (" (compiled NLP)" if sol.compiled else "")
     )
-    for note in result.warnings:
-        print(f"  warning: {note}")
 
 
 def _headline(result) -> str:

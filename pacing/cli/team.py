@@ -315,10 +315,9 @@ def print_team_finish(result) -> None:
     )
     sol = getattr(result, "solver", None)
     if sol is not None:
-        print(
-            f"  solver: {sol.status}, {sol.iterations} iterations, build {sol.build_s:.2f} s, "
-            f"solve {sol.solve_s:.2f} s"
-        )
+        from pacing.cli.optimize import solver_line
+
+        print(solver_line(sol))
     for note in result.warnings:
         print(f"  warning: {note}")
 
