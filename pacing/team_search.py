@@ -263,8 +263,17 @@ def _leave_interrupts_to_parent() -> None:
 
 
 def _can_fork() -> bool:
-    """Whether worker processes may be forked from this one: Linux, one thread only."""
-    return sys.platform.startswith("linux") and threading.active_count() == 1
+    """Whether worker processes may be forked from this one.
+
+    On Linux, when every thread but this one is a daemon (a notebook kernel's heartbeat and
+    I/O threads, say): a forked worker only solves and sends its ride back.
+    """
+    others = [t for t in threading.enumerate() if t is not threading.current_thread()]
+    return (
+        sys.platform.startswith("linux")
+        and threading.current_thread() is threading.main_thread()
+        and all(t.daemon for t in others)
+    )
 
 
 def solve_plans(
@@ -273,9 +282,9 @@ def solve_plans(
     """The rides of ``plans``, solved at once in forked copies of this process if it can.
 
     A forked worker holds the built (or compiled) NLP already, so nothing is built again.
-    With one plan, ``workers=1``, or where forking is not safe (not Linux, or a process
-    with threads, a notebook's kernel say), the plans are solved one after another; the
-    rides are the same either way.
+    With one plan, ``workers=1``, or where forking is not safe (not Linux, or called from
+    another thread than the main one, or with other threads that are not daemons), the plans
+    are solved one after another; the rides are the same either way.
 
     Parameters
     ----------

@@ -19,7 +19,7 @@ from pacing.team import (
 from pacing.team_drafting import factors_from_ratios, steady_powers
 from pacing.team_optimization import TeamOptimizer, default_plan
 
-FAST = IpoptSettings(pivot_order="amd")  # compiled once per run (AUTO_COMPILES), else the VM
+FAST = IpoptSettings(pivot_order="amd", compile="no")  # the VM, unexpanded: built in 1 s
 MESH = Collocation(intervals=16)  # one interval per velodrome piece (the mesh's least)
 
 

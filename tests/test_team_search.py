@@ -23,7 +23,7 @@ from pacing.team_search import (
 from pacing.team_sensitivity import team_sensitivities
 from pacing.team_simulation import replay_optimum, simulate_team
 
-FAST = IpoptSettings(pivot_order="amd")
+FAST = IpoptSettings(pivot_order="amd", compile="no")  # the VM, unexpanded
 MESH = Collocation(intervals=16)
 
 
