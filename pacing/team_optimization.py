@@ -68,7 +68,7 @@ class TeamOptimizer(PacingOptimizer):
 
     AUTO_COMPILES = True
     """``IpoptSettings(compile="auto")`` compiles a team's NLP on a cache miss when there is a
-    compiler: the compile (about 25 s for the built-in squad, once per squad size, power-limit
+    compiler: the compile (25-36 s for the built-in squad, once per squad size, power-limit
     models, event and track) costs about what expanding it for the VM does at every build
     (about 15 s), and the compiled NLP then builds in a tenth of a second and solves faster."""
 
@@ -175,8 +175,9 @@ def optimize_team_plan(
     method : Collocation, optional
         Discretisation (default ``Collocation()``).
     solver : IpoptSettings, optional
-        IPOPT's settings (default :data:`TEAM_SETTINGS`; ``IpoptSettings()`` builds in under
-        a second and solves about twice as slowly).
+        IPOPT's settings (default :data:`TEAM_SETTINGS`; ``IpoptSettings(compile="no")``
+        keeps the NLP unexpanded in the VM: built in about a second, solved about three
+        times as slowly).
 
     Returns
     -------

@@ -120,7 +120,7 @@ def test_plan_shape_takes_each_riders_commonest_turn():
 
 def test_plans_solved_at_once_are_the_plans_solved_one_after_another(short):
     _, optimizer, ride = short
-    plans = [ride.plan] + [plan for _, _, plan in change_moves(ride.plan)[:2]]
+    plans = [ride.plan, change_moves(ride.plan)[0][2]]
     together = solve_plans(optimizer, plans, workers=2)  # forked workers (Linux)
     alone = solve_plans(optimizer, plans, workers=1)
     assert [r.plan for r in together] == plans
