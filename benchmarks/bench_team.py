@@ -14,9 +14,7 @@ the user's is neither used nor filled.
 import dataclasses
 import os
 import platform
-import statistics
 import tempfile
-import time
 
 import casadi as ca
 from _timing import once  # benchmarks/_timing.py
@@ -56,27 +54,18 @@ def main():
         )
     compile_s = next(iter(builds.values()))
     optimizer = TeamOptimizer(problem)  # compiled, from the cache
-    times = []
-    solve = optimizer.solve
-
-    def timed(*args, **kwargs):
-        start = time.perf_counter()
-        ride = solve(*args, **kwargs)
-        times.append((time.perf_counter() - start, ride.solver.iterations))
-        return ride
-
-    optimizer.solve = timed
     wall, search = once(lambda: optimize_team(problem, optimizer=optimizer))
     best = search.best
     row(
-        "full search (regular plans, turns, pull-off, 3 other orders), compiled NLP from the cache",
+        "full search (regular plans, turns, pull-off, 3 other orders), compiled NLP from the "
+        f"cache, {os.cpu_count()} workers",
         f"{wall:.1f} s, {search.solves} solves, {best.finish_time_s:.3f} s",
     )
-    seconds, iterations = zip(*times, strict=True)
+    serial_s, serial = once(lambda: optimize_team(problem, optimizer=optimizer, workers=1))
     row(
-        "a solve in the search: min / median / max",
-        f"{min(seconds):.2f} / {statistics.median(seconds):.2f} / {max(seconds):.2f} s, "
-        f"{min(iterations)}-{max(iterations)} iterations",
+        "the same search, one solve after another (workers=1)",
+        f"{serial_s:.1f} s, {serial.solves} solves, {serial.best.finish_time_s:.3f} s "
+        f"({serial_s / serial.solves:.2f} s a solve)",
     )
     row("full search after a compile into an empty cache", f"{wall + compile_s:.1f} s")
     replay_s, replay = once(lambda: replay_optimum(best))

@@ -68,7 +68,7 @@ class TeamOptimizer(PacingOptimizer):
 
     AUTO_COMPILES = True
     """``IpoptSettings(compile="auto")`` compiles a team's NLP on a cache miss when there is a
-    compiler: the compile (25-36 s for the built-in squad, once per squad size, power-limit
+    compiler: the compile (26-38 s for the built-in squad, once per squad size, power-limit
     models, event and track) costs about what expanding it for the VM does at every build
     (about 15 s), and the compiled NLP then builds in a tenth of a second and solves faster."""
 
