@@ -59,9 +59,9 @@ __all__ = [
 
 CompileMode = Literal["auto", "yes", "no"]
 COMPILE_MODES: tuple[str, ...] = ("auto", "yes", "no")
-"""``"auto"``: a compiled library from the cache if there is one, else the VM (never a
-compile); ``"yes"``: compile on a cache miss (seconds, once per NLP structure); ``"no"``:
-always CasADi's virtual machine."""
+"""``"auto"``: a compiled library from the cache if there is one, else the VM (a compile
+only for an NLP that asks, :func:`library_for`'s ``auto_compiles``); ``"yes"``: compile on a
+cache miss (seconds, once per NLP structure); ``"no"``: always CasADi's virtual machine."""
 
 CACHE_ENV = "PACING_CACHE_DIR"
 """Environment variable naming the cache directory (overrides the platform's place)."""
@@ -295,24 +295,46 @@ def _exclusive(path: str):
     """Hold the build lock ``path``: a directory only one process can make at a time.
 
     So two processes missing the same entry compile it once: the second waits, then finds
-    the entry. A lock older than :data:`COMPILE_TIMEOUT_S` was left by a process that was
-    killed, and is taken over.
+    the entry. The holder's process id is a directory inside; a lock whose holder has
+    ended (killed, say) is taken over (:func:`_abandoned`).
     """
     while True:
         try:
             os.mkdir(path)
             break
         except FileExistsError:
-            with contextlib.suppress(OSError):  # released meanwhile: try again at once
-                if time.time() - os.stat(path).st_mtime > COMPILE_TIMEOUT_S:
-                    os.rmdir(path)
-                    continue
-            time.sleep(LOCK_POLL_S)
+            if _abandoned(path):
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                time.sleep(LOCK_POLL_S)
     try:
+        with contextlib.suppress(OSError):
+            os.mkdir(os.path.join(path, str(os.getpid())))
         yield
     finally:
-        with contextlib.suppress(OSError):
-            os.rmdir(path)
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def _abandoned(path: str) -> bool:
+    """Whether the build lock ``path`` was left by a process that has ended.
+
+    Where process ids can be asked after (POSIX), by its holder's; elsewhere, or before the
+    holder has written its id, by age: older than a compile may take.
+    """
+    try:
+        holders = os.listdir(path)
+        age = time.time() - os.stat(path).st_mtime
+    except OSError:  # released meanwhile
+        return False
+    if os.name == "posix" and holders and holders[0].isdigit():
+        try:
+            os.kill(int(holders[0]), 0)  # signal 0: is it there, nothing sent
+        except ProcessLookupError:
+            return True
+        except OSError:  # there, another user's
+            return False
+        return False
+    return age > COMPILE_TIMEOUT_S
 
 
 def compile_unavailable() -> str | None:

@@ -92,7 +92,8 @@ class IpoptSettings:
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
         (:mod:`pacing.nlp_cache`): ``"auto"`` uses a cached library if there is one and
-        otherwise the VM (never compiles: a first solve stays quick); ``"yes"`` compiles on
+        otherwise the VM (one rider's NLP is never compiled then, so that a first solve
+        stays quick; a team's is, :attr:`PacingOptimizer.AUTO_COMPILES`); ``"yes"`` compiles on
         a miss (about 7 s for the default NLP, once per structure; the VM with one warning
         if there is no gcc or the compile fails); ``"no"`` always the VM.
     """

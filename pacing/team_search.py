@@ -34,6 +34,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,14 +118,19 @@ def periodic_plan(
     that rider pulls off at the end of their turn that ends nearest ``at`` segments from the
     start (nobody if that turn would end the race).
     """
+    if first < 1 or len(lengths) != len(order) or min(lengths) < 1:
+        raise ValueError(
+            f"a regular plan needs a first turn and one length per rider of at least one "
+            f"segment, got first {first!r} and lengths {lengths!r} for {len(order)} riders"
+        )
     line, turns, off = list(order), [], None
     while sum(turns) < segments:
         leader = line[0]
         turns.append(min(first if not turns else lengths[leader], segments - sum(turns)))
         end = sum(turns)
         if off is None and pull_off is not None and leader == pull_off[0] and end < segments:
-            rotation = sum(lengths[r] for r in line)  # to the end of their next turn
-            if abs(end - pull_off[1]) <= abs(end + rotation - pull_off[1]):
+            later = end + sum(lengths[r] for r in line)  # the end of their next turn
+            if later >= segments or abs(end - pull_off[1]) <= abs(later - pull_off[1]):
                 off = len(turns) - 1
                 line.pop(0)
                 continue
@@ -271,6 +277,7 @@ def _can_fork() -> bool:
     others = [t for t in threading.enumerate() if t is not threading.current_thread()]
     return (
         sys.platform.startswith("linux")
+        and not multiprocessing.current_process().daemon  # a pool's worker has no children
         and threading.current_thread() is threading.main_thread()
         and all(t.daemon for t in others)
     )
@@ -282,9 +289,11 @@ def solve_plans(
     """The rides of ``plans``, solved at once in forked copies of this process if it can.
 
     A forked worker holds the built (or compiled) NLP already, so nothing is built again.
-    With one plan, ``workers=1``, or where forking is not safe (not Linux, or called from
-    another thread than the main one, or with other threads that are not daemons), the plans
-    are solved one after another; the rides are the same either way.
+    With one plan, ``workers=1``, or where forking is not safe (not Linux, a pool's worker,
+    called from another thread than the main one, or with other threads that are not
+    daemons), the plans are solved one after another; the rides are the same either way. A
+    forked solve leaves the optimiser's :attr:`TeamOptimizer.plan` and its warm start as
+    they were.
 
     Parameters
     ----------
@@ -296,10 +305,9 @@ def solve_plans(
         Processes at once (default: one per core).
     """
     workers = min(len(plans), workers or os.cpu_count() or 1)
-    if workers < 2 or not _can_fork():
+    pool = _fork_pool(optimizer, workers) if workers > 1 and _can_fork() else None
+    if pool is None:
         return [optimizer.solve(plan) for plan in plans]
-    _FORKED[:] = [optimizer]
-    pool = multiprocessing.get_context("fork").Pool(workers, _leave_interrupts_to_parent)
     try:
         rides = pool.map(_solve_forked, plans, chunksize=1)
         pool.close()
@@ -308,6 +316,19 @@ def solve_plans(
         pool.join()
         _FORKED.clear()
     return rides
+
+
+def _fork_pool(optimizer: TeamOptimizer, workers: int):
+    """``workers`` forked processes that solve with ``optimizer``, or None if none can be."""
+    _FORKED[:] = [optimizer]
+    context = multiprocessing.get_context("fork")
+    try:
+        with warnings.catch_warnings():  # Python 3.12+ warns of threads: daemons only here
+            warnings.filterwarnings("ignore", "This process .* is multi-threaded")
+            return context.Pool(workers, _leave_interrupts_to_parent)
+    except OSError:  # no process to be had (out of memory, a process limit)
+        _FORKED.clear()
+        return None
 
 
 def _combined(plan: TurnPlan, chosen: dict[int, int]) -> TurnPlan | None:

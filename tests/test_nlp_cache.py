@@ -222,9 +222,9 @@ def test_a_failing_compile_falls_back_to_the_vm(monkeypatch):
 
 
 @NEEDS_GCC
-def test_a_build_that_waited_for_another_finds_its_entry(built, monkeypatch):
+def test_a_build_looks_in_the_cache_again_once_it_holds_the_lock(built, monkeypatch):
     # the second of two processes missing one entry waits for the first's lock, then finds
-    # the entry the first stored: it must not compile again
+    # the entry the first stored (here: there already): it must not compile again
     entry = _install(built)
 
     def compile_again(*args):
@@ -244,6 +244,20 @@ def test_a_lock_left_by_a_killed_build_is_taken_over(tmp_path, monkeypatch):
     with nlp_cache._exclusive(str(lock)):
         assert lock.is_dir()  # held, by this process now
     assert not lock.exists()  # and released
+
+
+@pytest.mark.skipif(os.name != "posix", reason="process ids are asked after on POSIX")
+def test_a_lock_whose_holder_has_ended_is_taken_over(tmp_path, monkeypatch):
+    ended = subprocess.Popen([sys.executable, "-c", "pass"])
+    ended.wait()
+    lock = tmp_path / "lock"
+    (lock / str(ended.pid)).mkdir(parents=True)  # fresh, but its holder is gone
+    monkeypatch.setattr(nlp_cache, "LOCK_POLL_S", 10.0)  # a wait would show as a slow test
+    with nlp_cache._exclusive(str(lock)):
+        assert [p.name for p in lock.iterdir()] == [str(os.getpid())]
+    assert not lock.exists()
+    (lock / str(os.getpid())).mkdir(parents=True)  # held by a live process: not abandoned
+    assert not nlp_cache._abandoned(str(lock))
 
 
 @NEEDS_GCC

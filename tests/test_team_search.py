@@ -1,6 +1,7 @@
 """The team pursuit's plan search, forward simulation and sensitivities."""
 
 import dataclasses
+import sys
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from pacing.team import Team, TurnPlan
 from pacing.team_optimization import TeamOptimizer, default_plan, with_drafting
 from pacing.team_schedule import plan_from_laps
 from pacing.team_search import (
+    _can_fork,
     _orders,
     change_moves,
     first_order_gain,
@@ -112,6 +114,21 @@ def test_regular_plans_by_hand():
     assert periodic_plan(start.order, first, lengths, 33, at) == start
 
 
+def test_a_pull_off_late_in_the_race_is_kept():
+    # D's turns end at 8, 16, 24; their next would end the race (30): D pulls off at 24,
+    # not at a turn that ends the race, though 29 is nearer to it
+    plan = periodic_plan((0, 1, 2, 3), 2, (2,) * 4, 30, pull_off=(3, 29))
+    assert plan == TurnPlan((0, 1, 2, 3), (2,) * 15, pull_off=11)
+
+
+@pytest.mark.parametrize(
+    ("first", "lengths"), [(0, (2, 2, 2, 2)), (2, (2, 0, 2, 2)), (2, (2, 2, 2))]
+)
+def test_a_regular_plan_needs_turns_of_a_segment_and_one_length_a_rider(first, lengths):
+    with pytest.raises(ValueError, match="a regular plan needs a first turn and one length"):
+        periodic_plan((0, 1, 2, 3), first, lengths, 33)
+
+
 def test_plan_shape_takes_each_riders_commonest_turn():
     # leaders A B C D A B C D ...: A's inner turns 1, 1, 2; D's 3, 3, 2 (its last excluded)
     plan = TurnPlan((0, 1, 2, 3), (3, 2, 2, 3, 1, 2, 2, 3, 1, 2, 2, 2, 2, 2, 2, 2))
@@ -121,7 +138,8 @@ def test_plan_shape_takes_each_riders_commonest_turn():
 def test_plans_solved_at_once_are_the_plans_solved_one_after_another(short):
     _, optimizer, ride = short
     plans = [ride.plan, change_moves(ride.plan)[0][2]]
-    together = solve_plans(optimizer, plans, workers=2)  # forked workers (Linux)
+    assert _can_fork() or not sys.platform.startswith("linux")  # so the workers are forked
+    together = solve_plans(optimizer, plans, workers=2)
     alone = solve_plans(optimizer, plans, workers=1)
     assert [r.plan for r in together] == plans
     assert [r.finish_time_s for r in together] == [r.finish_time_s for r in alone]
