@@ -299,8 +299,8 @@ def _chunks(scenarios: list[dict], workers: int) -> list[list[tuple[int, dict]]]
     return [indexed[i : i + size] for i in range(0, len(indexed), size)]
 
 
-def _quiet_worker() -> None:
-    """A worker leaves Ctrl-C to the parent, which stops the pool."""
+def quiet_worker() -> None:
+    """A pool's worker leaves Ctrl-C to the parent, which stops the pool (an initializer)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -318,7 +318,7 @@ def _run_local(base, chunks, power, splits, mode, workers) -> Iterable[list[dict
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
-    pool = context.Pool(workers, initializer=_quiet_worker)
+    pool = context.Pool(workers, initializer=quiet_worker)
     try:
         work = [(base, chunk, power, splits, mode) for chunk in chunks]
         yield from pool.imap_unordered(_solve_packed, work)

@@ -69,8 +69,9 @@ class TeamOptimizer(PacingOptimizer):
     AUTO_COMPILES = True
     """``IpoptSettings(compile="auto")`` compiles a team's NLP on a cache miss when there is a
     compiler: the compile (26-38 s for the built-in squad, once per squad size, power-limit
-    models, event and track) costs about what expanding it for the VM does at every build
-    (about 15 s), and the compiled NLP then builds in a tenth of a second and solves faster."""
+    models, event and track) costs about twice what expanding the NLP for the VM does
+    (15-19 s), but once: the compiled NLP then builds in a tenth of a second at every run, and
+    solves a little faster."""
 
     def __init__(
         self,

@@ -30,7 +30,6 @@ import itertools
 import math
 import multiprocessing
 import os
-import signal
 import sys
 import threading
 import time
@@ -42,6 +41,7 @@ import numpy as np
 from pacing.collocation import Collocation
 from pacing.optimization import IpoptSettings
 from pacing.problem import Problem, check_problem
+from pacing.sweeps import quiet_worker
 from pacing.team import TurnPlan
 from pacing.team_optimization import TeamOptimizer, default_plan
 from pacing.team_result import TeamPacing
@@ -263,11 +263,6 @@ def _solve_forked(plan: TurnPlan) -> TeamPacing:
     return _FORKED[0].solve(plan)
 
 
-def _leave_interrupts_to_parent() -> None:
-    """A worker ignores Ctrl-C: the parent stops the pool (and raises KeyboardInterrupt)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _can_fork() -> bool:
     """Whether worker processes may be forked from this one.
 
@@ -325,7 +320,7 @@ def _fork_pool(optimizer: TeamOptimizer, workers: int):
     try:
         with warnings.catch_warnings():  # Python 3.12+ warns of threads: daemons only here
             warnings.filterwarnings("ignore", "This process .* is multi-threaded")
-            return context.Pool(workers, _leave_interrupts_to_parent)
+            return context.Pool(workers, quiet_worker)
     except OSError:  # no process to be had (out of memory, a process limit)
         _FORKED.clear()
         return None
