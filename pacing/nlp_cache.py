@@ -348,9 +348,9 @@ def library_for(
     """The compiled library to solve ``nlp`` with, or None for CasADi's virtual machine.
 
     ``mode`` is one of :data:`COMPILE_MODES`. With ``"yes"``, or ``"auto"`` when
-    ``auto_compiles`` (an NLP whose compile costs about what the VM's build does, the team
-    pursuit's) and there is a compiler, a miss compiles (and stores); if that cannot be done
-    (no gcc, a compiler or loader error, an unwritable cache) the reason is remembered
+    ``auto_compiles`` (an NLP the VM takes a good part of its compile to build at every run,
+    the team pursuit's) and there is a compiler, a miss compiles (and stores); if that cannot
+    be done (no gcc, a compiler or loader error, an unwritable cache) the reason is remembered
     (:func:`compile_unavailable`), no later compile is tried in this process, and the NLP runs
     in the VM: the same optimum, slower.
 

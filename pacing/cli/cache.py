@@ -31,12 +31,10 @@ def _build(args) -> int:
     problem = load_problem(args.problem, args.overrides)
     settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}
     method = Collocation(**{k: v for k, v in settings.items() if v is not None})
-    if problem.team is None:
-        optimizer = PacingOptimizer(problem, method, solver=IpoptSettings(compile="no"))
-    else:  # the team pursuit's NLP, one for every plan of the squad
-        from pacing.team_optimization import TeamOptimizer
+    from pacing.team_optimization import TeamOptimizer  # a team's NLP serves all its plans
 
-        optimizer = TeamOptimizer(problem, method, solver=IpoptSettings(compile="no"))
+    kind = PacingOptimizer if problem.team is None else TeamOptimizer
+    optimizer = kind(problem, method, solver=IpoptSettings(compile="no"))
     nlp = optimizer.transcription.nlp
     key = nlp_key(nlp)
     found = cached_library(key)
