@@ -259,6 +259,18 @@ class TurnPlan:
                 line.append(leader)
         return out
 
+    def rotations(self) -> tuple[tuple[int, ...], ...]:
+        """The turns' lengths rotation by rotation: each rider of the line leads once in one.
+
+        A rotation is as many turns as riders are in the line when it begins (the rider who
+        pulls off leads once in theirs); the last may be cut short by the finish.
+        """
+        out, k, sizes = [], 0, [len(line) for line in self.lines()]
+        while k < len(self.turns):
+            out.append(self.turns[k : k + sizes[k]])
+            k += sizes[k]
+        return tuple(out)
+
     def leaders(self) -> tuple[int, ...]:
         """The leader of each turn."""
         return tuple(line[0] for line in self.lines())

@@ -58,6 +58,7 @@ from pacing.team import Team, TurnPlan, segment_edges
 __all__ = [
     "RIDER_KEYS",
     "TeamLayout",
+    "rider_values",
     "team_layout",
     "team_pursuit",
     "team_quantities",
@@ -159,20 +160,24 @@ class TeamLayout:
     def vector(self, problem: Problem, plan: TurnPlan) -> np.ndarray:
         """The whole parameter vector of ``problem`` (its team) riding ``plan``."""
         team = problem.team
-        riders = []
-        for member in team.riders:
-            values = Problem(
-                rider=member.rider,
-                bike=member.bike,
-                environment=problem.environment,
-                velodrome=problem.velodrome,
-                event=problem.event,
-            ).parameters()
-            riders += [values[key] for key in RIDER_KEYS]
+        riders = [value for i in range(self.riders) for value in rider_values(problem, i)]
         reference = parameter_vector(problem.parameters())
         return np.concatenate(
             [reference, riders, [team.change_distance_m], self.plan_values(team, plan)]
         )
+
+
+def rider_values(problem: Problem, i: int) -> tuple[float, ...]:
+    """Team rider ``i``'s own model parameters, by :data:`RIDER_KEYS`."""
+    member = problem.team.riders[i]
+    values = Problem(
+        rider=member.rider,
+        bike=member.bike,
+        environment=problem.environment,
+        velodrome=problem.velodrome,
+        event=problem.event,
+    ).parameters()
+    return tuple(float(values[key]) for key in RIDER_KEYS)
 
 
 def team_layout(problem: Problem) -> TeamLayout:

@@ -20,10 +20,10 @@ from pacing.ocp import OptimalControlProblem
 from pacing.optimization import IpoptSettings, PacingOptimizer
 from pacing.problem import Problem, check_problem
 from pacing.team import TurnPlan
-from pacing.team_ocp import team_layout, team_pursuit
+from pacing.team_ocp import RIDER_KEYS, rider_values, team_layout, team_pursuit
 from pacing.team_result import TeamPacing, team_pacing
 
-__all__ = ["TEAM_SETTINGS", "TeamOptimizer", "default_plan", "optimize_team_plan"]
+__all__ = ["TEAM_SETTINGS", "TeamOptimizer", "default_plan", "optimize_team_plan", "start_order"]
 
 TEAM_SETTINGS = IpoptSettings(expand=True, pivot_order="amd")
 """IPOPT's settings for a team. The NLP is compiled on a cache miss (:attr:`TeamOptimizer.
@@ -35,10 +35,25 @@ PULL_OFF_GUESS_M = 3000.0
 """Where :func:`default_plan` lets the fourth rider pull off [m] (squads do it at 2.5-3.3 km)."""
 
 
+def start_order(problem: Problem) -> tuple[int, ...]:
+    """The team's riders strongest first: by CP, then W', then their other values.
+
+    It depends on the riders' values only, not on the order the team lists them in, so a
+    permuted squad starts from the same line (riders of the same values keep their order).
+    """
+    cp, w_prime = RIDER_KEYS.index("cp_w"), RIDER_KEYS.index("w_prime_j")
+
+    def key(i):
+        values = rider_values(problem, i)
+        return (-values[cp], -values[w_prime], values)
+
+    return tuple(sorted(range(len(problem.team.riders)), key=key))
+
+
 def default_plan(problem: Problem) -> TurnPlan:
     """A plan to start from: a first turn of three segments, then one-lap turns.
 
-    The riders start in the order of the team; a squad with a rider more than the finishers
+    The riders start in :func:`start_order`; a squad with a rider more than the finishers
     lets the leader of the turn that ends nearest :data:`PULL_OFF_GUESS_M` pull off.
     """
     layout = team_layout(problem)
@@ -52,7 +67,7 @@ def default_plan(problem: Problem) -> TurnPlan:
     if len(problem.team.riders) > problem.team.finishers and len(turns) > 1:
         ends = edges[np.cumsum(turns)[:-1]]
         pull_off = int(np.argmin(np.abs(ends - PULL_OFF_GUESS_M)))
-    return TurnPlan(tuple(range(layout.riders)), tuple(turns), pull_off)
+    return TurnPlan(start_order(problem), tuple(turns), pull_off)
 
 
 class TeamOptimizer(PacingOptimizer):

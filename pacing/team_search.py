@@ -62,6 +62,8 @@ SHAPES_TRIED = 2
 """Regular plans re-solved in each round of step 1 (the best by first order)."""
 LONGEST_TURN = 4
 """Longest turn of a regular plan [segments]: two laps."""
+GAIN_FLOOR_S = -1e-3
+"""A move is re-solved only if its first-order gain is below this [s]: a millisecond."""
 
 
 @dataclass(frozen=True)
@@ -101,6 +103,23 @@ def change_moves(plan: TurnPlan) -> list[tuple[int, int, TurnPlan]]:
             turns[j + 1] -= step
             if min(turns) >= 1:
                 out.append((j, step, TurnPlan(plan.order, tuple(turns), plan.pull_off)))
+    return out
+
+
+def transfer_moves(plan: TurnPlan) -> list[TurnPlan]:
+    """Every plan with one segment given from one turn to another.
+
+    The changes between the two turns move by one segment each; between neighbouring turns
+    that is one change moved (:func:`change_moves`). A long turn can so move along the race
+    without its neighbours changing.
+    """
+    out = []
+    for giver, taker in itertools.permutations(range(len(plan.turns)), 2):
+        if plan.turns[giver] > 1:
+            turns = list(plan.turns)
+            turns[giver] -= 1
+            turns[taker] += 1
+            out.append(TurnPlan(plan.order, tuple(turns), plan.pull_off))
     return out
 
 
@@ -220,21 +239,25 @@ class _Search:
         """Step 2: move changes while the first order finds a gain that re-solving confirms.
 
         The best move of every change with a gain, applied together, and the single best
-        move are solved at once.
+        transfer of a segment from one turn to another (:func:`transfer_moves`) are solved
+        at once.
         """
         while True:
             best = self.best
-            ranked = sorted(
-                (first_order_gain(self.optimizer, best, plan), j, step, plan)
-                for j, step, plan in change_moves(best.plan)
-            )
-            gains = [r for r in ranked if r[0] < -1e-3]
-            if not gains:
-                return
+
+            def gain(plan, best=best):
+                return first_order_gain(self.optimizer, best, plan)
+
             chosen: dict[int, int] = {}
-            for _, j, step, _ in gains:
-                chosen.setdefault(j, step)
-            if not self.solve(_combined(best.plan, chosen), gains[0][3]):
+            for g, j, step, _ in sorted((gain(q), j, s, q) for j, s, q in change_moves(best.plan)):
+                if g < GAIN_FLOOR_S:
+                    chosen.setdefault(j, step)
+            single = min(transfer_moves(best.plan), key=gain, default=None)
+            plans = [
+                _combined(best.plan, chosen) if chosen else None,
+                single if single is not None and gain(single) < GAIN_FLOOR_S else None,
+            ]
+            if not any(plans) or not self.solve(*plans):
                 return
 
     def pull_off(self) -> bool:

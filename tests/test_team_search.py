@@ -10,7 +10,7 @@ import pacing
 from pacing.collocation import Collocation
 from pacing.optimization import IpoptSettings
 from pacing.team import Team, TurnPlan
-from pacing.team_optimization import TeamOptimizer, default_plan, with_drafting
+from pacing.team_optimization import TeamOptimizer, default_plan, start_order, with_drafting
 from pacing.team_schedule import plan_from_laps
 from pacing.team_search import (
     _can_fork,
@@ -21,6 +21,7 @@ from pacing.team_search import (
     periodic_plan,
     plan_shape,
     solve_plans,
+    transfer_moves,
 )
 from pacing.team_sensitivity import team_sensitivities
 from pacing.team_simulation import replay_optimum, simulate_team
@@ -133,6 +134,65 @@ def test_plan_shape_takes_each_riders_commonest_turn():
     # leaders A B C D A B C D ...: A's inner turns 1, 1, 2; D's 3, 3, 2 (its last excluded)
     plan = TurnPlan((0, 1, 2, 3), (3, 2, 2, 3, 1, 2, 2, 3, 1, 2, 2, 2, 2, 2, 2, 2))
     assert plan_shape(plan) == (3, (1, 2, 2, 3))
+
+
+def test_transfer_moves_give_one_segment_from_a_turn_to_another():
+    plan = TurnPlan((0, 1, 2), (2, 1, 3), pull_off=None)
+    moves = transfer_moves(plan)
+    # turns 0 and 2 may give a segment to either other turn; turn 1 has none to give
+    assert sorted(q.turns for q in moves) == [(1, 1, 4), (1, 2, 3), (2, 2, 2), (3, 1, 2)]
+    assert all(q.order == plan.order and q.pull_off == plan.pull_off for q in moves)
+    # between neighbours, a transfer is one change moved
+    assert {q.turns for _, _, q in change_moves(plan)} <= {q.turns for q in moves}
+
+
+def test_rotations_group_the_turns_in_which_each_rider_leads_once():
+    # four in the line for two rotations (the third rider pulls off in the second), then
+    # three, cut short by the finish
+    plan = TurnPlan((0, 1, 2, 3), (3, 2, 2, 2, 1, 1, 2, 2, 2), pull_off=6)
+    assert plan.rotations() == ((3, 2, 2, 2), (1, 1, 2, 2), (2,))
+    assert TurnPlan((1, 0), (3, 1, 2)).rotations() == ((3, 1), (2,))
+
+
+def test_the_start_is_strongest_first_whatever_the_file_order():
+    problem = pacing.load_problem("team-pursuit")
+    names = problem.team.names
+    # CP 411 W; 407 W with 30 kJ; 407 W with 27.2 kJ; 403 W
+    assert [names[i] for i in start_order(problem)] == ["A", "C", "B", "D"]
+    team = problem.team
+    backwards = dataclasses.replace(
+        problem, team=dataclasses.replace(team, riders=team.riders[::-1])
+    )
+    leaders = [backwards.team.names[i] for i in default_plan(backwards).leaders()]
+    assert leaders == [names[i] for i in default_plan(problem).leaders()]
+
+
+def test_a_permuted_squad_is_searched_to_the_same_plan():
+    problem = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
+    team = problem.team
+    shuffled = dataclasses.replace(
+        problem, team=dataclasses.replace(team, riders=tuple(team.riders[k] for k in (2, 0, 3, 1)))
+    )
+    found = [
+        optimize_team(p, MESH, solver=FAST, orders=0, max_solves=4) for p in (problem, shuffled)
+    ]
+    assert [t for _, t in found[1].tried] == pytest.approx([t for _, t in found[0].tried], abs=1e-6)
+    ride, same = (f.best for f in found)
+    assert [(t.rider, t.from_m, t.to_m) for t in same.turns] == [
+        (t.rider, t.from_m, t.to_m) for t in ride.turns
+    ]
+
+
+@pytest.mark.parametrize("finishers", [3, 4])
+def test_identical_riders_get_equal_turns_in_every_rotation(finishers):
+    base = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
+    copies = tuple(dataclasses.replace(base.team.riders[1], name=n) for n in "WXYZ")
+    team = dataclasses.replace(base.team, riders=copies, finishers=finishers)
+    search = optimize_team(dataclasses.replace(base, team=team), MESH, solver=FAST, max_solves=12)
+    assert search.solves < 12  # the search ended by itself
+    rotations = search.best.plan.rotations()
+    # every rider's turn within one segment (half a lap) of the others' in each rotation
+    assert all(max(r) - min(r) <= 1 for r in rotations), rotations
 
 
 def test_plans_solved_at_once_are_the_plans_solved_one_after_another(short):
