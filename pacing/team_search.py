@@ -8,16 +8,17 @@ envelope theorem). The first-order gain of a plan ``q`` from the solved plan ``p
 of the re-solved gain (measured: 0.916 s estimated against 0.927 s, -0.857 s against
 -0.840 s), for a pull-off or a change of order it is only a guess.
 
-:func:`optimize_team` therefore
+:func:`optimize_team` therefore starts from the riders strongest first
+(:func:`pacing.team_optimization.start_order`, so a permuted squad is searched alike) and
 
 1. searches the *regular* plans squads ride (:func:`periodic_plan`: each rider's turns of
    one length, the starter's first turn of its own): every change of one rider's length or
    the first turn's by one segment is ranked by first order and the best two re-solved,
    until neither is faster;
-2. moves changes: from the plan, every change one segment earlier or later is ranked by its
-   first-order gain; the best gain of every change with a gain at all is applied at once and
-   the plan re-solved; if it is not faster, the single best move alone; it stops when
-   neither is faster;
+2. moves changes: from the plan, every change one segment earlier or later, and every
+   transfer of a segment from one turn to another (:func:`transfer_moves`), is ranked by
+   its first-order gain; the best move of every change with a gain at all, applied at
+   once, and the best transfer are re-solved; it stops when neither is faster;
 3. moves the pull-off one turn earlier and later, and one rotation (re-solved, as the
    first order misleads there), and goes back to 2 while that helps;
 4. ranks the other orders of the riders by first order and re-solves the best few, keeping
