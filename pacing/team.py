@@ -260,7 +260,7 @@ class TurnPlan:
         return out
 
     def rotations(self) -> tuple[tuple[int, ...], ...]:
-        """The turns' lengths rotation by rotation: each rider of the line leads once in one.
+        """The turns' lengths [segments] rotation by rotation: each rider in the line leads once.
 
         A rotation is as many turns as riders are in the line when it begins (the rider who
         pulls off leads once in theirs); the last may be cut short by the finish.

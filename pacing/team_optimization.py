@@ -36,16 +36,20 @@ PULL_OFF_GUESS_M = 3000.0
 
 
 def start_order(problem: Problem) -> tuple[int, ...]:
-    """The team's riders strongest first: by CP, then W', then their other values.
+    """The team's riders strongest first: by CP, then W' (highest first).
 
-    It depends on the riders' values only, not on the order the team lists them in, so a
-    permuted squad starts from the same line (riders of the same values keep their order).
+    Riders of the same CP and W' are then ordered by their other values (:data:`pacing.
+    team_ocp.RIDER_KEYS` ascending, then whether their limit falls with W'): a fixed tie-break
+    of no meaning, so that the order depends on the riders' values only, not on the order the
+    team lists them in, and a permuted squad starts from the same line. Riders of the same
+    values keep the team's order (they are the same race either way).
     """
     cp, w_prime = RIDER_KEYS.index("cp_w"), RIDER_KEYS.index("w_prime_j")
 
     def key(i):
         values = rider_values(problem, i)
-        return (-values[cp], -values[w_prime], values)
+        falls = problem.team.riders[i].rider.power_limit_falls_with_w_prime
+        return (-values[cp], -values[w_prime], values, falls)
 
     return tuple(sorted(range(len(problem.team.riders)), key=key))
 
@@ -158,9 +162,10 @@ class TeamOptimizer(PacingOptimizer):
         warm_start : bool
             Start from the previous solution (or ``start``) with its multipliers and
             :data:`pacing.optimization.WARM_START_OPTIONS`. By default every solve starts
-            from the statement's guess: measured on the built-in squad, that took 42
-            iterations where a warm start from a neighbouring plan's optimum took 80-100
-            (with or without its multipliers; benchmarks/README.md).
+            from the statement's guess: measured on the built-in squad (its default plan in the
+            file's order), that took 42 iterations where a warm start from a neighbouring
+            plan's optimum took 80-100 (with or without its multipliers;
+            benchmarks/README.md).
         start : TeamPacing, optional
             A solution to start from (its point, and with ``warm_start`` its multipliers).
         """

@@ -8,7 +8,7 @@ envelope theorem). The first-order gain of a plan ``q`` from the solved plan ``p
 of the re-solved gain (measured: 0.916 s estimated against 0.927 s, -0.857 s against
 -0.840 s), for a pull-off or a change of order it is only a guess.
 
-:func:`optimize_team` therefore starts from the riders strongest first
+:func:`optimize_team` therefore starts, by default, from the riders strongest first
 (:func:`pacing.team_optimization.start_order`, so a permuted squad is searched alike) and
 
 1. searches the *regular* plans squads ride (:func:`periodic_plan`: each rider's turns of
@@ -55,6 +55,7 @@ __all__ = [
     "periodic_plan",
     "plan_shape",
     "solve_plans",
+    "transfer_moves",
 ]
 
 ORDERS_TRIED = 3
@@ -63,8 +64,8 @@ SHAPES_TRIED = 2
 """Regular plans re-solved in each round of step 1 (the best by first order)."""
 LONGEST_TURN = 4
 """Longest turn of a regular plan [segments]: two laps."""
-GAIN_FLOOR_S = -1e-3
-"""A move is re-solved only if its first-order gain is below this [s]: a millisecond."""
+MIN_GAIN_S = 1e-3
+"""A move of step 2 is re-solved only if its first-order gain saves more than this [s]."""
 
 
 @dataclass(frozen=True)
@@ -251,13 +252,13 @@ class _Search:
 
             chosen: dict[int, int] = {}
             for g, j, step, _ in sorted((gain(q), j, s, q) for j, s, q in change_moves(best.plan)):
-                if g < GAIN_FLOOR_S:
+                if g < -MIN_GAIN_S:
                     chosen.setdefault(j, step)
-            single = min(transfer_moves(best.plan), key=gain, default=None)
-            plans = [
-                _combined(best.plan, chosen) if chosen else None,
-                single if single is not None and gain(single) < GAIN_FLOOR_S else None,
-            ]
+            moves = transfer_moves(best.plan)
+            gains = [gain(q) for q in moves]
+            k = int(np.argmin(gains)) if moves else 0
+            single = moves[k] if moves and gains[k] < -MIN_GAIN_S else None
+            plans = [_combined(best.plan, chosen) if chosen else None, single]
             if not any(plans) or not self.solve(*plans):
                 return
 

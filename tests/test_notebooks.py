@@ -21,8 +21,8 @@ TIMEOUT_S = 240
 BUDGET_S = 30.0
 """Whole-notebook limit [s], kernel start included."""
 BUDGETS_S = {"06_team_pursuit.ipynb": 240.0}
-"""Notebooks with a limit of their own [s]: the team pursuit's searches eleven plans of a
-four-rider NLP that takes 15 s to build (about 65 s in all on a quiet machine, measured)."""
+"""Notebooks with a limit of their own [s]: the team pursuit's searches 17 plans of a
+four-rider NLP, compiled on its first use (about 30 s, once) or expanded for the VM (15 s)."""
 NEEDS = {"03_equipment_sensitivity.ipynb": "pacing.sensitivity"}
 """Modules a notebook needs beyond the core package."""
 

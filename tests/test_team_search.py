@@ -152,6 +152,9 @@ def test_rotations_group_the_turns_in_which_each_rider_leads_once():
     plan = TurnPlan((0, 1, 2, 3), (3, 2, 2, 2, 1, 1, 2, 2, 2), pull_off=6)
     assert plan.rotations() == ((3, 2, 2, 2), (1, 1, 2, 2), (2,))
     assert TurnPlan((1, 0), (3, 1, 2)).rotations() == ((3, 1), (2,))
+    # a pull-off at a rotation's last turn: the next rotation has three riders
+    plan = TurnPlan((0, 1, 2, 3), (2, 2, 2, 2, 2, 2, 2, 1), pull_off=3)
+    assert plan.rotations() == ((2, 2, 2, 2), (2, 2, 2), (1,))
 
 
 def test_the_start_is_strongest_first_whatever_the_file_order():
@@ -160,6 +163,14 @@ def test_the_start_is_strongest_first_whatever_the_file_order():
     # CP 411 W; 407 W with 30 kJ; 407 W with 27.2 kJ; 403 W
     assert [names[i] for i in start_order(problem)] == ["A", "C", "B", "D"]
     team = problem.team
+    # the same CP and W': the tie is broken by the other values (the lighter rider first)
+    heavy = dataclasses.replace(
+        team.riders[1], name="H", rider=dataclasses.replace(team.riders[1].rider, mass_kg=90.0)
+    )
+    tied = dataclasses.replace(
+        problem, team=dataclasses.replace(team, riders=(heavy, team.riders[1]), finishers=2)
+    )
+    assert start_order(tied) == (1, 0)
     backwards = dataclasses.replace(
         problem, team=dataclasses.replace(team, riders=team.riders[::-1])
     )
@@ -174,7 +185,7 @@ def test_a_permuted_squad_is_searched_to_the_same_plan():
         problem, team=dataclasses.replace(team, riders=tuple(team.riders[k] for k in (2, 0, 3, 1)))
     )
     found = [
-        optimize_team(p, MESH, solver=FAST, orders=0, max_solves=4) for p in (problem, shuffled)
+        optimize_team(p, MESH, solver=FAST, orders=0, max_solves=8) for p in (problem, shuffled)
     ]
     assert [t for _, t in found[1].tried] == pytest.approx([t for _, t in found[0].tried], abs=1e-6)
     ride, same = (f.best for f in found)
@@ -188,8 +199,12 @@ def test_identical_riders_get_equal_turns_in_every_rotation(finishers):
     base = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
     copies = tuple(dataclasses.replace(base.team.riders[1], name=n) for n in "WXYZ")
     team = dataclasses.replace(base.team, riders=copies, finishers=finishers)
-    search = optimize_team(dataclasses.replace(base, team=team), MESH, solver=FAST, max_solves=12)
-    assert search.solves < 12  # the search ended by itself
+    # a lopsided start (turns of half a lap to two and a half laps), so the search must move
+    lopsided = TurnPlan((0, 1, 2, 3), (5, 1, 1, 2, 2, 3, 1, 2), 5 if finishers == 3 else None)
+    problem = dataclasses.replace(base, team=team)
+    search = optimize_team(problem, MESH, solver=FAST, plan=lopsided, max_solves=20)
+    assert search.solves < 20  # the search ended by itself
+    assert search.best.finish_time_s < search.tried[0][1] - 1.0
     rotations = search.best.plan.rotations()
     # every rider's turn within one segment (half a lap) of the others' in each rotation
     assert all(max(r) - min(r) <= 1 for r in rotations), rotations
