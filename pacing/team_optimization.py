@@ -25,11 +25,13 @@ from pacing.team_result import TeamPacing, team_pacing
 
 __all__ = ["TEAM_SETTINGS", "TeamOptimizer", "default_plan", "optimize_team_plan", "start_order"]
 
-TEAM_SETTINGS = IpoptSettings(expand=True, pivot_order="amd")
+TEAM_SETTINGS = IpoptSettings(expand=True, pivot_order="amd", tolerance=1e-6)
 """IPOPT's settings for a team. The NLP is compiled on a cache miss (:attr:`TeamOptimizer.
 AUTO_COMPILES`); without a compiler it is expanded to one SX graph for CasADi's VM. MUMPS
 orders the KKT matrix by AMD, which its default ordering solved more slowly (measured on the
-built-in squad's default plan, benchmarks/README.md)."""
+built-in squad's default plan, benchmarks/README.md). The tolerance is 1e-6, not one rider's
+1e-8: the built-in squad's search found the same plans and the same finish to 0.1 ms, in
+four fifths of the time (20.8 s against 25.6 s)."""
 
 PULL_OFF_GUESS_M = 3000.0
 """Where :func:`default_plan` lets the fourth rider pull off [m] (squads do it at 2.5-3.3 km)."""
