@@ -332,7 +332,7 @@ def _abandoned(path: str) -> bool:
         except ProcessLookupError:
             return True
         except OSError:  # there, another user's
-            return False
+            pass
         return False
     return age > COMPILE_TIMEOUT_S
 

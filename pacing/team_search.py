@@ -89,9 +89,14 @@ class TeamSearch:
 
 
 def first_order_gain(optimizer: TeamOptimizer, ride: TeamPacing, plan: TurnPlan) -> float:
-    """First-order change of the finish time [s] from ``ride``'s plan to ``plan``."""
-    gradient = -np.asarray(ride.raw["lam_p"], dtype=float)
-    delta = optimizer.layout.vector(ride.problem, plan) - ride.raw["parameters"]
+    """First-order change of the finish time [s] from ``ride``'s plan to ``plan``.
+
+    Only the plan's entries of the parameter vector differ (the segments'), so only they
+    are built (:meth:`pacing.team_ocp.TeamLayout.plan_values`).
+    """
+    first = optimizer.layout.segment_slice(0).start
+    gradient = -np.asarray(ride.raw["lam_p"], dtype=float)[first:]
+    delta = optimizer.layout.plan_values(ride.problem.team, plan) - ride.raw["parameters"][first:]
     return float(gradient @ delta)
 
 
@@ -99,13 +104,21 @@ def change_moves(plan: TurnPlan) -> list[tuple[int, int, TurnPlan]]:
     """Every plan with one change moved by one segment: ``(change, step, plan)``."""
     out = []
     for j in range(len(plan.turns) - 1):
-        for step in (-1, 1):
-            turns = list(plan.turns)
-            turns[j] += step
-            turns[j + 1] -= step
-            if min(turns) >= 1:
-                out.append((j, step, TurnPlan(plan.order, tuple(turns), plan.pull_off)))
+        for step in (-1, 1):  # -1: turn j gives its last segment to j + 1; 1: takes one
+            moved = _given(plan, j if step < 0 else j + 1, j + 1 if step < 0 else j)
+            if moved is not None:
+                out.append((j, step, moved))
     return out
+
+
+def _given(plan: TurnPlan, giver: int, taker: int) -> TurnPlan | None:
+    """``plan`` with turn ``giver``'s segment given to turn ``taker``; None if it has one."""
+    if plan.turns[giver] == 1:
+        return None
+    turns = list(plan.turns)
+    turns[giver] -= 1
+    turns[taker] += 1
+    return TurnPlan(plan.order, tuple(turns), plan.pull_off)
 
 
 def transfer_moves(plan: TurnPlan) -> list[TurnPlan]:
@@ -115,14 +128,8 @@ def transfer_moves(plan: TurnPlan) -> list[TurnPlan]:
     that is one change moved (:func:`change_moves`). A long turn can so move along the race
     without its neighbours changing.
     """
-    out = []
-    for giver, taker in itertools.permutations(range(len(plan.turns)), 2):
-        if plan.turns[giver] > 1:
-            turns = list(plan.turns)
-            turns[giver] -= 1
-            turns[taker] += 1
-            out.append(TurnPlan(plan.order, tuple(turns), plan.pull_off))
-    return out
+    pairs = itertools.permutations(range(len(plan.turns)), 2)
+    return [q for q in (_given(plan, g, t) for g, t in pairs) if q is not None]
 
 
 def periodic_plan(
