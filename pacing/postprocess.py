@@ -214,7 +214,7 @@ def sample(
         s, _ = hermite(tau, h, grid.s[k], grid.s[k + 1], vw[k], vw[k + 1])
         v, _ = hermite(tau, h, grid.v[k], grid.v[k + 1], acc[k], acc[k + 1])
         v = max(float(v), 0.0)
-        rec = record_function()([s, v], requested, pv).full().ravel()
+        rec = record_function(grid.lean_iterations)([s, v], requested, pv).full().ravel()
     else:
         s = grid.s[k] + tau * (grid.s[k + 1] - grid.s[k])
         v = grid.v[k] + tau * (grid.v[k + 1] - grid.v[k])

@@ -79,6 +79,7 @@ from pacing.ride import Ride, Split, WPrimeMinimum, jsonable, laps_from_splits
 from pacing.slip import SlipInterval, slip_check
 
 __all__ = [
+    "LEAN_NEWTON_ITERATIONS",
     "RECORD_NAMES",
     "RK4_DT_S",
     "SERIES_NAMES",
@@ -93,6 +94,14 @@ RK4_DT_S = 0.05
 """Default step of the RK4 procedure [s]: the paper's step, but fourth order. Against a
 converged step (0.00125 s) it moves the default 4 km time by 6 microseconds and simulates
 4 km in about 5 ms (benchmarks/README.md); smaller steps buy nothing but time."""
+
+
+LEAN_NEWTON_ITERATIONS = 1
+"""Newton steps on the lean (eq. 9-10, :func:`pacing.model.physics.tipping_angle`) in the RK4
+roll-out, against the optimiser's three (:data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`).
+From the point-mass guess one step leaves the lean within 1.5e-4 deg of the converged one
+and moves the default 4 km finish and every split by 0.5 microseconds (two steps: to
+round-off), for a quarter of the roll-out's time (benchmarks/README.md)."""
 
 
 class Integrator(enum.StrEnum):
@@ -392,7 +401,8 @@ def _roll_out(problem: Problem, source: PowerSource, settings: _Settings) -> _Ro
     else:
         x0 = [0.0, problem.event.start_speed_mps]
         grid, backend = roll_out(x0, source.power_at, pv, settings.dt, distance_m=distance,
-                                 stop_s=stop, jit=settings.jit)  # fmt: skip
+                                 stop_s=stop, jit=settings.jit,
+                                 lean_iterations=LEAN_NEWTON_ITERATIONS)  # fmt: skip
     end, finished = end_of_ride(grid, problem, source, pv)
     return _Rollout(source, grid, end, finished, backend)
 

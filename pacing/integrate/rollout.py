@@ -48,7 +48,7 @@ runs in CasADi's virtual machine instead (the same numbers, slower). The largest
 (``dt = 0.001`` s, 20,000 steps a call) compiles in about 1 s, so only a stuck compiler
 reaches it."""
 
-_ROLLOUTS: dict[tuple[float, int, bool], tuple[ca.Function, str]] = {}
+_ROLLOUTS: dict[tuple[float, int, bool, int | None], tuple[ca.Function, str]] = {}
 
 
 # --------------------------------------------------------------------------------------------
@@ -95,12 +95,14 @@ def function_tag(dt: float, steps: int) -> str:
     return f"{dt:.9g}".replace(".", "p").replace("-", "m") + f"_{int(steps)}"
 
 
-def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Function, str]:
+def rollout_function(
+    dt: float, steps: int, jit: bool = True, lean_iterations: int | None = None
+) -> tuple[ca.Function, str]:
     """``steps`` RK4 steps of :func:`step_function` rolled out with ``Function.mapaccum``.
 
     ``(x0=[s, v], power (3 x steps), p) -> (x (2 x steps), record (len(RECORD_NAMES) x
     steps))``: the state after each step and the record at the start of each. Built once
-    per ``(dt, steps, jit)`` and cached for the process.
+    per ``(dt, steps, jit, lean_iterations)`` and cached for the process.
 
     Parameters
     ----------
@@ -113,6 +115,8 @@ def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Functi
         (:func:`pacing._function_cache.compiled_or_vm`). If no compiler is found or
         compilation fails, the CasADi virtual machine is used instead (a failed compile warns,
         once a process); the second value returned says which.
+    lean_iterations : int, optional
+        Newton steps on the lean (:func:`step_function`); None takes the optimiser's.
 
     Returns
     -------
@@ -120,10 +124,12 @@ def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Functi
         The rollout and ``"casadi-jit"`` or ``"casadi-vm"``.
     """
     dt = check_dt(dt)
-    key = (dt, int(steps), bool(jit))
+    key = (dt, int(steps), bool(jit), lean_iterations)
     if key not in _ROLLOUTS:
-        name = f"rk4_rollout_{function_tag(dt, steps)}"
-        _ROLLOUTS[key] = _accumulated(step_function(dt), name, 3, int(steps), jit)
+        lean = "" if lean_iterations is None else f"_lean{int(lean_iterations)}"
+        name = f"rk4_rollout_{function_tag(dt, steps)}{lean}"
+        step = step_function(dt, lean_iterations=lean_iterations)
+        _ROLLOUTS[key] = _accumulated(step, name, 3, int(steps), jit)
     return _ROLLOUTS[key]
 
 
@@ -171,6 +177,9 @@ class Grid:
     """Commanded power at each step time [W], ``(K+1,)``."""
     hermite: bool
     """Crossings on the Hermite interpolant (RK4) or linear within a step (the paper)."""
+    lean_iterations: int | None = None
+    """Newton steps on the lean of the model that made it (:func:`rollout_function`), for
+    records evaluated between its steps; None for the optimiser's count."""
 
 
 CHUNKS_RESERVED = 16
@@ -224,17 +233,19 @@ def _doubled(array: np.ndarray, filled: int) -> np.ndarray:
     return grown
 
 
-def _grid(xs, records, power_at, pv, dt) -> Grid:
+def _grid(xs, records, power_at, pv, dt, lean_iterations: int | None = None) -> Grid:
     """The :class:`Grid` of a roll-out's states and records (:func:`_chunks`).
 
-    The record at the last state is evaluated here, into the records' last row; ``rec`` is
-    their transposed view, so no row-by-row copy is made.
+    The record at the last state is evaluated here (with ``lean_iterations``, as the
+    roll-out), into the records' last row; ``rec`` is their transposed view, so no
+    row-by-row copy is made.
     """
     t = np.arange(xs.shape[0]) * dt
     requested = power_at(t)
-    records[-1] = record_function()(xs[-1, :2], requested[-1], pv).full().ravel()
+    record = record_function(lean_iterations)
+    records[-1] = record(xs[-1, :2], requested[-1], pv).full().ravel()
     s, v = np.ascontiguousarray(xs[:, 0]), np.ascontiguousarray(xs[:, 1])
-    return Grid(t, s, v, records.T, requested, True)
+    return Grid(t, s, v, records.T, requested, True, lean_iterations)
 
 
 def roll_out(
@@ -246,6 +257,7 @@ def roll_out(
     distance_m: float,
     stop_s: float,
     jit: bool = True,
+    lean_iterations: int | None = None,
 ) -> tuple[Grid, str]:
     """RK4 from ``x0 = [s, v]`` until the distance is passed or ``stop_s`` is reached.
 
@@ -265,6 +277,8 @@ def roll_out(
         Stop once the wheels pass this distance [m] or the time passes this [s].
     jit : bool
         Compile the roll-out (:func:`rollout_function`).
+    lean_iterations : int, optional
+        Newton steps on the lean (:func:`rollout_function`); None takes the optimiser's.
 
     Returns
     -------
@@ -272,10 +286,10 @@ def roll_out(
         The states and records at every step time, and the back end used.
     """
     steps = max(1, round(CHUNK_S / dt))
-    rollout, backend = rollout_function(dt, steps, jit)
+    rollout, backend = rollout_function(dt, steps, jit, lean_iterations)
     pv = np.ascontiguousarray(pv, dtype=float)
     x = np.asarray(x0, dtype=float)
     xs, records = _chunks(
         rollout, x, power_at, pv, dt, steps, lambda x, t: x[0] >= distance_m or t >= stop_s
     )
-    return _grid(xs, records, power_at, pv, dt), backend
+    return _grid(xs, records, power_at, pv, dt, lean_iterations), backend

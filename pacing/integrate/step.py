@@ -116,8 +116,8 @@ def _symbols():
     return x, power, p
 
 
-def _build_step(dt: float, track: ca.Function | None) -> ca.Function:
-    model = build_model()
+def _build_step(dt: float, track: ca.Function | None, lean_iterations: int | None) -> ca.Function:
+    model = build_model(lean_iterations)
     track = model.track if track is None else track
     x, power, p = _symbols()
 
@@ -139,11 +139,13 @@ def _build_step(dt: float, track: ca.Function | None) -> ca.Function:
     )
 
 
-_STEPS: dict[float, ca.Function] = {}
-_RECORD: list[ca.Function] = []
+_STEPS: dict[tuple[float, int | None], ca.Function] = {}
+_RECORD: dict[int | None, ca.Function] = {}
 
 
-def step_function(dt: float, track: ca.Function | None = None) -> ca.Function:
+def step_function(
+    dt: float, track: ca.Function | None = None, lean_iterations: int | None = None
+) -> ca.Function:
     """One classic RK4 step of the model as a CasADi function.
 
     ``(x=[s, v], power=[P(t), P(t + dt/2), P(t + dt)], p) -> (x_next, record)``: wheel
@@ -160,28 +162,34 @@ def step_function(dt: float, track: ca.Function | None = None) -> ca.Function:
     track : casadi.Function, optional
         ``(s, p) -> [kappa, beta]``; the velodrome of the parameters by default
         (:attr:`pacing.model.dynamics.Model.track`). Tests pass a straight or a constant bend.
+    lean_iterations : int, optional
+        Newton steps on the lean (:func:`pacing.model.dynamics.build_model`); None takes the
+        optimiser's, :data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`.
     """
     dt = check_dt(dt)
     if track is not None:
-        return _build_step(dt, track)
-    if dt not in _STEPS:
-        _STEPS[dt] = _build_step(dt, None)
-    return _STEPS[dt]
+        return _build_step(dt, track, lean_iterations)
+    key = (dt, lean_iterations)
+    if key not in _STEPS:
+        _STEPS[key] = _build_step(dt, None, lean_iterations)
+    return _STEPS[key]
 
 
-def record_function() -> ca.Function:
-    """``(x=[s, v], power, p) -> record``: :data:`RECORD_NAMES` at one state (CasADi VM)."""
-    if not _RECORD:
-        model = build_model()
+def record_function(lean_iterations: int | None = None) -> ca.Function:
+    """``(x=[s, v], power, p) -> record``: :data:`RECORD_NAMES` at one state (CasADi VM).
+
+    ``lean_iterations`` as for :func:`step_function`: a roll-out's records and this one's
+    agree when both take the same.
+    """
+    if lean_iterations not in _RECORD:
+        model = build_model(lean_iterations)
         x, power, p = _symbols()
         v_wheel, accel, aux = _stage(model, model.track, x[0], x[1], power[0], p)
-        _RECORD.append(
-            ca.Function(
-                "record",
-                [x, power[0], p],
-                [ca.vertcat(v_wheel, accel, aux)],
-                ["x", "power", "p"],
-                ["record"],
-            )
+        _RECORD[lean_iterations] = ca.Function(
+            "record",
+            [x, power[0], p],
+            [ca.vertcat(v_wheel, accel, aux)],
+            ["x", "power", "p"],
+            ["record"],
         )
-    return _RECORD[0]
+    return _RECORD[lean_iterations]

@@ -163,7 +163,7 @@ def pedal_limits(
     return cadence, power_limit, force_limit
 
 
-def _build_dynamics() -> ca.Function:
+def _build_dynamics(lean_iterations: int | None) -> ca.Function:
     v = ca.SX.sym("v")
     w = ca.SX.sym("w")
     force = ca.SX.sym("F")
@@ -177,7 +177,7 @@ def _build_dynamics() -> ca.Function:
     rho = atmosphere.air_density(
         q["pressure_pa"], q["temperature_c"], q["relative_humidity_pct"] / 100
     )
-    alpha = physics.tipping_angle(v, kappa, q["com_height_m"])
+    alpha = physics.tipping_angle(v, kappa, q["com_height_m"], lean_iterations)
     kappa_m = physics.com_curvature(kappa, alpha, q["com_height_m"])
     ratio = physics.wheel_to_com_distance_ratio(kappa, alpha, q["com_height_m"])
     camber = physics.camber_angle_deg(alpha, beta, CAMBER_SMOOTHING_DEG)
@@ -213,14 +213,14 @@ def _build_dynamics() -> ca.Function:
     )
 
 
-def _build_pedal_force() -> ca.Function:
+def _build_pedal_force(lean_iterations: int | None) -> ca.Function:
     """Pedal force from a commanded power, clipped to the pedalling limit (simulation)."""
     power = ca.SX.sym("P")
     v = ca.SX.sym("v")
     kappa = ca.SX.sym("kappa")
     p = ca.SX.sym("p", len(PARAMETERS))
     q = _named(p)
-    alpha = physics.tipping_angle(v, kappa, q["com_height_m"])
+    alpha = physics.tipping_angle(v, kappa, q["com_height_m"], lean_iterations)
     _, power_limit, force_limit = pedal_limits(v, kappa, alpha, p)
     # Where the command exceeds the limit the limit's force applies; it is finite at rest.
     # The other branch divides by a speed that is positive whenever it is selected at rest
@@ -260,6 +260,14 @@ class Model:
 
 
 @cache
-def build_model() -> Model:
-    """Build the model once per process and return it (later calls reuse it)."""
-    return Model(_build_dynamics(), _build_pedal_force(), _build_track())
+def build_model(lean_iterations: int | None = None) -> Model:
+    """Build the model once per process and return it (later calls reuse it).
+
+    ``lean_iterations`` is the count of Newton steps on the lean (eq. 9-10,
+    :func:`pacing.model.physics.tipping_angle`); None takes
+    :data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`, the optimiser's. The simulator's
+    roll-out builds its own with fewer (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`).
+    """
+    return Model(
+        _build_dynamics(lean_iterations), _build_pedal_force(lean_iterations), _build_track()
+    )

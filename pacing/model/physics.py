@@ -139,7 +139,9 @@ def centre_of_mass_radius(r_wheel: Numeric, alpha: Numeric, com_height: Numeric)
     return r_wheel - com_height * b.cos(alpha)
 
 
-def tipping_angle(speed: Numeric, wheel_curvature: Numeric, com_height: Numeric) -> Numeric:
+def tipping_angle(
+    speed: Numeric, wheel_curvature: Numeric, com_height: Numeric, iterations: int | None = None
+) -> Numeric:
     """Tipping angle alpha solving eq. 9 and eq. 10 together.
 
     Eq. 9, ``tan(alpha) = g r_m / v^2``, and eq. 10, ``r_m = r_wh - L_m cos(alpha)``, are
@@ -149,9 +151,10 @@ def tipping_angle(speed: Numeric, wheel_curvature: Numeric, com_height: Numeric)
 
     which is regular on a straight (``kappa = 0`` gives ``lean = 0``) and at rest. Newton's
     method starts from the point-mass lean ``atan(v^2 kappa / g)`` (the solution for
-    ``L_m = 0``) and takes :data:`LEAN_NEWTON_ITERATIONS` steps, a fixed count so the result is
-    also a smooth CasADi expression. The residual is at round-off for every speed and radius a
-    velodrome has (tested for 5-25 m/s and radii 15-60 m).
+    ``L_m = 0``) and takes ``iterations`` steps (:data:`LEAN_NEWTON_ITERATIONS` by default), a
+    fixed count so the result is also a smooth CasADi expression. With three the residual is
+    at round-off for every speed and radius a velodrome has (tested for 5-25 m/s and radii
+    15-60 m).
 
     Parameters
     ----------
@@ -161,6 +164,9 @@ def tipping_angle(speed: Numeric, wheel_curvature: Numeric, com_height: Numeric)
         Curvature of the wheels' path, 1/r_wh [1/m], >= 0.
     com_height : float or casadi.SX
         L_m [m]; ``L_m * kappa`` must stay below 1.
+    iterations : int, optional
+        Newton steps, >= 0; None takes :data:`LEAN_NEWTON_ITERATIONS` (the optimiser's). The
+        simulator's roll-out takes fewer (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`).
 
     Returns
     -------
@@ -170,7 +176,7 @@ def tipping_angle(speed: Numeric, wheel_curvature: Numeric, com_height: Numeric)
     b = backend(speed, wheel_curvature, com_height)
     centripetal = speed**2 * wheel_curvature
     lean = b.atan(centripetal / GRAVITY)
-    for _ in range(LEAN_NEWTON_ITERATIONS):
+    for _ in range(LEAN_NEWTON_ITERATIONS if iterations is None else iterations):
         s, c = b.sin(lean), b.cos(lean)
         tilt = com_height * wheel_curvature
         residual = GRAVITY * s * (1 - tilt * s) - centripetal * c
