@@ -14,7 +14,7 @@ from typing import TypedDict
 
 import numpy as np
 
-from pacing.integrate import REC, Grid, crossings, hermite, record_function, time_limit_s
+from pacing.integrate import REC, Grid, crossings, hermite, record_at, time_limit_s
 from pacing.model import energy
 from pacing.model.energy import TauModel, WPrimeBalance
 from pacing.problem import Event, Problem, Rider
@@ -111,16 +111,31 @@ def series_of(
         "slip_ratio": rec[REC["slip_ratio"]],
         "cadence_rpm": rec[REC["cadence_rpm"]],
     }
-    check_finite(series)
+    # Every record at once (lean_deg is finite where alpha is), then the series of its own.
+    if not (
+        _all_finite(rec, t, s, series["power_requested_w"])
+        and np.max(series["speed_com_mps"]) <= MAX_SPEED_MPS
+    ):
+        check_finite(series)
     at_venue = dataclasses.replace(problem.rider, cp_w=problem.cp_at_venue_w)  # altitude's CP
     differential, integral, notes = w_prime_balances(
         t, series["power_w"], at_venue, tau_model, tau_s
     )
     series["w_prime_balance_j"] = differential.balance_j
     series["w_prime_balance_integral_j"] = integral.balance_j
-    check_finite({name: series[name] for name in _CHECKED_AFTER_W_PRIME})
+    if not _all_finite(differential.balance_j, integral.balance_j):
+        check_finite({name: series[name] for name in _CHECKED_AFTER_W_PRIME})
     series["region"] = problem.velodrome.region(s).astype(int)
     return {name: _read_only(series[name]) for name in SERIES_NAMES}, differential, integral, notes
+
+
+def _all_finite(*arrays: np.ndarray) -> bool:
+    """Whether every value of the arrays is finite (their sums are).
+
+    A sum is finite when every term is, and may overflow when they are: :func:`check_finite`
+    then looks closer, as it does itself.
+    """
+    return all(math.isfinite(np.sum(values)) for values in arrays)
 
 
 _CHECKED_AFTER_W_PRIME = (
@@ -214,7 +229,7 @@ def sample(
         s, _ = hermite(tau, h, grid.s[k], grid.s[k + 1], vw[k], vw[k + 1])
         v, _ = hermite(tau, h, grid.v[k], grid.v[k + 1], acc[k], acc[k + 1])
         v = max(float(v), 0.0)
-        rec = record_function(grid.lean_iterations)([s, v], requested, pv).full().ravel()
+        rec = record_at(np.array([s, v]), requested, pv, grid.lean_iterations)
     else:
         s = grid.s[k] + tau * (grid.s[k + 1] - grid.s[k])
         v = grid.v[k] + tau * (grid.v[k + 1] - grid.v[k])

@@ -84,17 +84,18 @@ def hermite_crossing(
     lo, hi = np.zeros_like(targets), np.ones_like(targets)
     tau = (targets - s0) / (s1 - s0)
     scale = np.maximum(np.abs(targets), 1.0)
-    for _ in range(60):
-        value, slope = hermite(tau, h, s0, s1, m0, m1)
-        f = value - targets
-        if np.all(np.abs(f) <= 1e-13 * scale):
-            break
-        lo = np.where(f < 0, tau, lo)
-        hi = np.where(f > 0, tau, hi)
-        with np.errstate(divide="ignore", invalid="ignore"):
+    tolerance = 1e-13 * scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(60):
+            value, slope = hermite(tau, h, s0, s1, m0, m1)
+            f = value - targets
+            if np.all(np.abs(f) <= tolerance):
+                break
+            lo = np.where(f < 0, tau, lo)
+            hi = np.where(f > 0, tau, hi)
             newton = tau - f / slope
-        inside = np.isfinite(newton) & (newton > lo) & (newton < hi)
-        tau = np.where(inside, newton, 0.5 * (lo + hi))
+            inside = np.isfinite(newton) & (newton > lo) & (newton < hi)
+            tau = np.where(inside, newton, 0.5 * (lo + hi))
     return tau
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from pacing import _function_cache, _gcc
 from pacing._gcc import jit_unavailable
-from pacing.integrate.step import RECORD_NAMES, check_dt, record_function, step_function
+from pacing.integrate.step import RECORD_NAMES, check_dt, record_at, step_function
 from pacing.model.dynamics import PARAMETER_NAMES
 
 __all__ = [
@@ -208,22 +208,45 @@ def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, 
     states = np.empty((CHUNKS_RESERVED * steps + 1, n_x))
     records = np.empty((CHUNKS_RESERVED * steps + 1, len(RECORD_NAMES)))
     states[0], k0 = x, 0
-    sampled = ((power_at, 0),) if slope_at is None else ((power_at, 0), (slope_at, 3))
-    offsets = np.arange(steps)
-    within = np.array([0.0, dt / 2, dt])  # the three sample times of a step, one call for all
+    sampled = _Sampled(power_at, slope_at, n_power, dt, steps)
     while True:
         if k0 + steps >= records.shape[0]:  # a long ride: twice the room
             states, records = (_doubled(array, k0 + 1) for array in (states, records))
         buffer.set_res(0, states[k0 + 1 : k0 + 1 + steps].data)
         buffer.set_res(1, records[k0 : k0 + steps].data)
         x0[:] = states[k0]
-        tk = (k0 + offsets) * dt
-        for function, row in sampled:
-            power[:, row : row + 3] = function((tk[:, None] + within).ravel()).reshape(steps, 3)
+        power[:] = sampled.chunk(k0)
         evaluate()
         k0 += steps
         if done(states[k0], k0 * dt):
             return states[: k0 + 1], records[: k0 + 1]
+
+
+class _Sampled:
+    """The power input of a roll-out's chunks, sampled :data:`CHUNKS_RESERVED` chunks a call.
+
+    Each step's three sample times ``t_k``, ``t_k + dt/2``, ``t_k + dt`` (``t_k = k dt``,
+    exactly as a chunk's own would be) for that many chunks at once: one interpolation of the
+    power (and of its slope) per 16 chunks instead of one per chunk, the same numbers. Ahead
+    of the ride by at most 15 chunks, which the ride may never reach (a few ms of work).
+    """
+
+    def __init__(self, power_at, slope_at, n_power: int, dt: float, steps: int):
+        self.functions = ((power_at, 0),) if slope_at is None else ((power_at, 0), (slope_at, 3))
+        self.dt, self.steps = dt, steps
+        self.first, self.values = 0, np.empty((0, n_power))
+
+    def chunk(self, k0: int) -> np.ndarray:
+        """``(steps, n_power)`` power input of the chunk from step ``k0``."""
+        if not self.first <= k0 < self.first + self.values.shape[0]:
+            n = CHUNKS_RESERVED * self.steps
+            tk = (k0 + np.arange(n)) * self.dt
+            times = (tk[:, None] + np.array([0.0, self.dt / 2, self.dt])).ravel()
+            values = np.empty((n, self.values.shape[1]))
+            for function, row in self.functions:
+                values[:, row : row + 3] = function(times).reshape(n, 3)
+            self.first, self.values = k0, values
+        return self.values[k0 - self.first : k0 - self.first + self.steps]
 
 
 def _doubled(array: np.ndarray, filled: int) -> np.ndarray:
@@ -242,8 +265,7 @@ def _grid(xs, records, power_at, pv, dt, lean_iterations: int | None = None) -> 
     """
     t = np.arange(xs.shape[0]) * dt
     requested = power_at(t)
-    record = record_function(lean_iterations)
-    records[-1] = record(xs[-1, :2], requested[-1], pv).full().ravel()
+    records[-1] = record_at(xs[-1, :2], requested[-1], pv, lean_iterations)
     s, v = np.ascontiguousarray(xs[:, 0]), np.ascontiguousarray(xs[:, 1])
     return Grid(t, s, v, records.T, requested, True, lean_iterations)
 

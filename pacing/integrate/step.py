@@ -27,6 +27,7 @@ __all__ = [
     "REC",
     "RECORD_NAMES",
     "check_dt",
+    "record_at",
     "record_function",
     "rk4_step",
     "step_function",
@@ -193,3 +194,23 @@ def record_function(lean_iterations: int | None = None) -> ca.Function:
             ["record"],
         )
     return _RECORD[lean_iterations]
+
+
+def record_at(
+    x: np.ndarray, power: float, pv: np.ndarray, lean_iterations: int | None = None
+) -> np.ndarray:
+    """:func:`record_function` at the state ``x = [s, v]`` and the commanded power [W].
+
+    Evaluated on numpy buffers (no ``casadi.DM`` on the way, the same numbers); ``pv`` is
+    the parameter vector, float64 and contiguous. Returns :data:`RECORD_NAMES` in their units.
+    """
+    buffer, evaluate = record_function(lean_iterations).buffer()
+    state = np.ascontiguousarray(x[:2], dtype=float)
+    command = np.array([float(power)])
+    parameters = np.ascontiguousarray(pv, dtype=float)
+    record = np.empty(len(RECORD_NAMES))
+    for i, array in enumerate((state, command, parameters)):
+        buffer.set_arg(i, array.data)
+    buffer.set_res(0, record.data)
+    evaluate()
+    return record
