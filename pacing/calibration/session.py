@@ -42,6 +42,7 @@ __all__ = [
     "BRIDGE_SAMPLES",
     "CALIBRATION_DT_S",
     "DIRECTIONS",
+    "LEAN_NEWTON_ITERATIONS",
     "SLOPE_STEP_S",
     "Observations",
     "PowerEndsEarly",
@@ -59,6 +60,12 @@ times are within 0.05 ms of the 0.05 s step's, far inside a timing system's mill
 the fitted drag area within 2e-6 m^2, far below the fits' standard errors (0.0013-0.0046
 m^2; tests/test_calibration_speed.py holds it to 1e-5 m^2 and the crossings to 1 ms;
 benchmarks/README.md, "Calibration in under a second")."""
+
+LEAN_NEWTON_ITERATIONS = 2
+"""Newton steps on the lean (eq. 9-10) in the calibration's tangent roll-out, against the
+optimiser's three (:data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`): two leave the lean
+within 4e-12 rad of three's, so every crossing and fitted value moves by round-off only, for a
+fifth of the tangent roll-out's time (benchmarks/README.md)."""
 
 MODEL_PARAMETERS: tuple[str, ...] = ("cda_m2", "rolling_resistance")
 """Model parameters the session's Jacobian differentiates by."""
@@ -276,7 +283,8 @@ def session_jacobian(
     stop = min(power.end_s - offset, time_limit_s(last))
     x0 = [0.0, values["start_speed_mps"]]
     grid, tangent = roll_out_tangent(x0, power_at, slope_at, pv, dt, MODEL_PARAMETERS,
-                                     distance_m=last, stop_s=stop, jit=jit)  # fmt: skip
+                                     distance_m=last, stop_s=stop, jit=jit,
+                                     lean_iterations=LEAN_NEWTON_ITERATIONS)  # fmt: skip
     if grid.s[-1] < last:
         raise PowerEndsEarly(
             f"{power.source}: the power ends {power.end_s - offset:.1f} s after the start with "

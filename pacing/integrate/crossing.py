@@ -118,29 +118,32 @@ def crossings(grid: Grid, targets: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
 # Crossings and their derivatives
 
 
-_CROSSING: dict[float, ca.Function] = {}
+_CROSSING: dict[tuple[float, int | None], ca.Function] = {}
 
 
-def crossing_function(dt: float) -> ca.Function:
+def crossing_function(dt: float, lean_iterations: int | None = None) -> ca.Function:
     """``(tau, x_k, x_k1, P_k, P_k1, p) -> (H, dH/dtau, dH/dx_k, dH/dx_k1, dH/dp)``.
 
     ``H`` is the Hermite interpolant of distance over the step ``[t_k, t_k + dt]`` through
     ``s_k`` and ``s_k1`` with the wheel speeds there as slopes, as :func:`crossings` places
     a crossing. By the implicit function theorem a crossing time ``T = (k + tau) dt`` of a
-    distance ``D = H(tau, z)`` moves with ``dT/dz = -dt (dH/dz) / (dH/dtau)``.
+    distance ``D = H(tau, z)`` moves with ``dT/dz = -dt (dH/dz) / (dH/dtau)``. The wheel
+    speeds come from the model with ``lean_iterations`` Newton steps on the lean
+    (:func:`pacing.integrate.step.record_function`), as the roll-out's grid had them.
     """
     dt = check_dt(dt)
-    if dt not in _CROSSING:
-        record = record_function()
+    key = (dt, lean_iterations)
+    if key not in _CROSSING:
+        record = record_function(lean_iterations)
         wheel = REC["v_wheel_mps"]
         tau = ca.SX.sym("tau")
         xk, xk1 = ca.SX.sym("x_k", 2), ca.SX.sym("x_k1", 2)
         pk, pk1 = ca.SX.sym("P_k"), ca.SX.sym("P_k1")
         p = ca.SX.sym("p", len(PARAMETER_NAMES))
         h, _ = hermite(tau, dt, xk[0], xk1[0], record(xk, pk, p)[wheel], record(xk1, pk1, p)[wheel])
-        _CROSSING[dt] = ca.Function(
+        _CROSSING[key] = ca.Function(
             "crossing",
             [tau, xk, xk1, pk, pk1, p],
             [h, ca.gradient(h, tau), ca.gradient(h, xk), ca.gradient(h, xk1), ca.gradient(h, p)],
         )
-    return _CROSSING[dt]
+    return _CROSSING[key]

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -183,11 +184,35 @@ class Grid:
 
 
 CHUNKS_RESERVED = 16
-"""Chunks of :data:`CHUNK_S` for which a roll-out reserves its arrays at once (5 min 20 s of
-riding; a longer ride doubles them as it goes). Pages are only touched as they are filled."""
+"""Chunks of :data:`CHUNK_S` for which a roll-out reserves its arrays at once at least (5 min
+20 s of riding; a longer ride doubles them as it goes). Pages are only touched as they are
+filled."""
+
+RESERVED_BYTES = 64 * 2**20
+"""Most a roll-out reserves for its states and records at once beyond :data:`CHUNKS_RESERVED`
+[bytes]: up to this, the arrays are reserved for the whole of its longest time (``stop_s``),
+so an hour's tangent roll-out never copies them to grow."""
 
 
-def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, slope_at=None):
+def _reserved(horizon_s: float, dt: float, steps: int, row_bytes: int) -> int:
+    """Chunks to reserve for a ride of at most ``horizon_s`` [s] (:data:`RESERVED_BYTES`)."""
+    if not math.isfinite(horizon_s):
+        return CHUNKS_RESERVED
+    needed = math.ceil(horizon_s / (steps * dt)) + 1
+    return max(CHUNKS_RESERVED, min(needed, RESERVED_BYTES // (steps * row_bytes)))
+
+
+def _chunks(
+    rollout: ca.Function,
+    x: np.ndarray,
+    power_at,
+    pv,
+    dt,
+    steps,
+    done,
+    slope_at=None,
+    horizon_s: float = math.inf,
+):
     """Call ``rollout`` chunk by chunk from ``x`` until ``done(x, t)``; states and records.
 
     Numpy arrays are bound to the function's buffers: no copies through ``casadi.DM``.
@@ -198,15 +223,17 @@ def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, 
     The state's and the power input's sizes are the function's: a tangent roll-out
     (:func:`pacing.integrate.tangent.tangent_rollout_function`) carries its sensitivities in
     the state and takes the power's time derivative (``slope_at``, [W/s]) in rows 3-5 of its
-    power input.
+    power input. ``horizon_s`` is the longest the ride may last [s] (its ``stop_s``), for the
+    room reserved (:func:`_reserved`).
     """
     n_x, n_power = rollout.size1_in(0), rollout.size1_in(1)
     buffer, evaluate = rollout.buffer()
     x0, power = np.empty(n_x), np.empty((steps, n_power))
     for i, array in enumerate((x0, power, pv)):
         buffer.set_arg(i, array.data)
-    states = np.empty((CHUNKS_RESERVED * steps + 1, n_x))
-    records = np.empty((CHUNKS_RESERVED * steps + 1, len(RECORD_NAMES)))
+    reserved = _reserved(horizon_s, dt, steps, 8 * (n_x + len(RECORD_NAMES)))
+    states = np.empty((reserved * steps + 1, n_x))
+    records = np.empty((reserved * steps + 1, len(RECORD_NAMES)))
     states[0], k0 = x, 0
     sampled = _Sampled(power_at, slope_at, n_power, dt, steps)
     while True:
@@ -222,13 +249,17 @@ def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, 
             return states[: k0 + 1], records[: k0 + 1]
 
 
+CHUNKS_SAMPLED = 4
+"""Chunks whose power a roll-out samples in one call (:class:`_Sampled`)."""
+
+
 class _Sampled:
-    """The power input of a roll-out's chunks, sampled :data:`CHUNKS_RESERVED` chunks a call.
+    """The power input of a roll-out's chunks, sampled :data:`CHUNKS_SAMPLED` chunks a call.
 
     Each step's three sample times ``t_k``, ``t_k + dt/2``, ``t_k + dt`` (``t_k = k dt``,
-    exactly as a chunk's own would be) for that many chunks at once: one interpolation of the
-    power (and of its slope) per 16 chunks instead of one per chunk, the same numbers. Ahead
-    of the ride by at most 15 chunks, which the ride may never reach (a few ms of work).
+    exactly as a chunk's own would be) for that many chunks at once: one call of the power
+    (and of its slope) per 4 chunks instead of one per chunk, the same numbers. Ahead of the
+    ride by at most 3 chunks, which it may never reach (tens of microseconds of work).
     """
 
     def __init__(self, power_at, slope_at, n_power: int, dt: float, steps: int):
@@ -239,7 +270,7 @@ class _Sampled:
     def chunk(self, k0: int) -> np.ndarray:
         """``(steps, n_power)`` power input of the chunk from step ``k0``."""
         if not self.first <= k0 < self.first + self.values.shape[0]:
-            n = CHUNKS_RESERVED * self.steps
+            n = CHUNKS_SAMPLED * self.steps
             tk = (k0 + np.arange(n)) * self.dt
             times = (tk[:, None] + np.array([0.0, self.dt / 2, self.dt])).ravel()
             values = np.empty((n, self.values.shape[1]))
@@ -312,6 +343,7 @@ def roll_out(
     pv = np.ascontiguousarray(pv, dtype=float)
     x = np.asarray(x0, dtype=float)
     xs, records = _chunks(
-        rollout, x, power_at, pv, dt, steps, lambda x, t: x[0] >= distance_m or t >= stop_s
-    )
+        rollout, x, power_at, pv, dt, steps, lambda x, t: x[0] >= distance_m or t >= stop_s,
+        horizon_s=stop_s,
+    )  # fmt: skip
     return _grid(xs, records, power_at, pv, dt, lean_iterations), backend

@@ -35,15 +35,19 @@ TANGENT_EXTRA: tuple[str, ...] = ("start_speed_mps", "time_shift_s")
 initial centre-of-mass speed) and a shift of the power profile in time (power ridden at
 ``t`` is the profile's at ``t + shift``)."""
 
-_TANGENT_ROLLOUTS: dict[tuple[float, int, tuple[str, ...], bool], tuple[ca.Function, str]] = {}
+_TANGENT_ROLLOUTS: dict[
+    tuple[float, int, tuple[str, ...], bool, int | None], tuple[ca.Function, str]
+] = {}
 
 
-def _build_tangent_step(dt: float, parameters: tuple[str, ...]) -> ca.Function:
+def _build_tangent_step(
+    dt: float, parameters: tuple[str, ...], lean_iterations: int | None
+) -> ca.Function:
     """The RK4 step with its forward sensitivity ``S' = (dF/dx) S + (dF/dp) E + (dF/dP) Q``."""
     n, m = len(PARAMETER_NAMES), len(parameters) + len(TANGENT_EXTRA)
     x, power, p = ca.SX.sym("x", 2 + 2 * m), ca.SX.sym("power", 6), ca.SX.sym("p", n)
     state, tangent = x[:2], ca.reshape(x[2:], 2, m)
-    x_next, record = step_function(dt)(state, power[:3], p)
+    x_next, record = step_function(dt, lean_iterations=lean_iterations)(state, power[:3], p)
     seeds = np.zeros((n, m))
     for j, name in enumerate(parameters):
         seeds[PARAMETER_NAMES.index(name), j] = 1.0
@@ -62,7 +66,11 @@ def _build_tangent_step(dt: float, parameters: tuple[str, ...]) -> ca.Function:
 
 
 def tangent_rollout_function(
-    dt: float, steps: int, parameters: tuple[str, ...], jit: bool = True
+    dt: float,
+    steps: int,
+    parameters: tuple[str, ...],
+    jit: bool = True,
+    lean_iterations: int | None = None,
 ) -> tuple[ca.Function, str]:
     """``steps`` RK4 steps carrying the state's derivatives along (forward-mode AD).
 
@@ -84,15 +92,19 @@ def tangent_rollout_function(
         Names of :data:`pacing.model.dynamics.PARAMETER_NAMES` to differentiate by.
     jit : bool
         Compile with gcc (:func:`compiled_or_vm`).
+    lean_iterations : int, optional
+        Newton steps on the lean (:func:`pacing.integrate.step.step_function`); None takes
+        the optimiser's.
     """
     dt = check_dt(dt)
     unknown = [name for name in parameters if name not in PARAMETER_NAMES]
     if unknown:
         raise ValueError(f"tangent_rollout_function: unknown parameters {unknown}")
-    key = (dt, int(steps), tuple(parameters), bool(jit))
+    key = (dt, int(steps), tuple(parameters), bool(jit), lean_iterations)
     if key not in _TANGENT_ROLLOUTS:
-        step = _build_tangent_step(dt, tuple(parameters))
-        name = f"rk4_tangent_rollout_{function_tag(dt, steps)}_{len(parameters)}"
+        step = _build_tangent_step(dt, tuple(parameters), lean_iterations)
+        lean = "" if lean_iterations is None else f"_lean{int(lean_iterations)}"
+        name = f"rk4_tangent_rollout_{function_tag(dt, steps)}_{len(parameters)}{lean}"
         _TANGENT_ROLLOUTS[key] = _accumulated(step, name, 6, int(steps), jit)
     return _TANGENT_ROLLOUTS[key]
 
@@ -108,15 +120,18 @@ def roll_out_tangent(
     distance_m: float,
     stop_s: float,
     jit: bool = True,
+    lean_iterations: int | None = None,
 ) -> tuple[Grid, np.ndarray]:
     """:func:`roll_out` with the state's sensitivities (:func:`tangent_rollout_function`).
 
     Starts with ``dv/d(start speed) = 1`` and every other sensitivity 0; ``slope_at`` is the
     power profile's time derivative [W/s] at an array of times [s]. Returns the grid and
-    the sensitivities ``(2, m, K+1)`` of ``[s, v]`` at every step time.
+    the sensitivities ``(2, m, K+1)`` of ``[s, v]`` at every step time. ``lean_iterations``
+    as for :func:`tangent_rollout_function` (the grid records it, and
+    :func:`crossing_derivatives` takes the same).
     """
     steps = max(1, round(CHUNK_S / dt))
-    rollout, _ = tangent_rollout_function(dt, steps, parameters, jit)
+    rollout, _ = tangent_rollout_function(dt, steps, parameters, jit, lean_iterations)
     m = len(parameters) + len(TANGENT_EXTRA)
     pv = np.ascontiguousarray(pv, dtype=float)
     tangent = np.zeros((2, m))
@@ -124,9 +139,10 @@ def roll_out_tangent(
     x = np.concatenate([np.asarray(x0, dtype=float), tangent.ravel(order="F")])
     xs, records = _chunks(
         rollout, x, power_at, pv, dt, steps,
-        lambda x, t: x[0] >= distance_m or t >= stop_s, slope_at,
+        lambda x, t: x[0] >= distance_m or t >= stop_s, slope_at, horizon_s=stop_s,
     )  # fmt: skip
-    return _grid(xs, records, power_at, pv, dt), xs[:, 2:].T.reshape(2, m, -1, order="F")
+    grid = _grid(xs, records, power_at, pv, dt, lean_iterations)
+    return grid, xs[:, 2:].T.reshape(2, m, -1, order="F")
 
 
 def crossing_derivatives(
@@ -158,7 +174,7 @@ def crossing_derivatives(
     dt = float(grid.t[1] - grid.t[0])
     xk, xk1 = np.vstack([grid.s[k], grid.v[k]]), np.vstack([grid.s[k + 1], grid.v[k + 1]])
     power = grid.requested
-    mapped = crossing_function(dt).map(targets.size)
+    mapped = crossing_function(dt, grid.lean_iterations).map(targets.size)
     _, slope, dh_xk, dh_xk1, dh_p = (
         np.asarray(out) for out in mapped(tau, xk, xk1, power[k], power[k + 1], pv)
     )
