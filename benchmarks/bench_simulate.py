@@ -28,10 +28,13 @@ from pacing.problem import Problem
 from pacing.profile import power_source
 
 
-def rollout_only(problem, dt, jit, seconds):
-    """Just the CasADi rollout calls for ``seconds`` of riding (no post-processing)."""
+def rollout_only(problem, dt, jit, seconds, lean=simulation.LEAN_NEWTON_ITERATIONS):
+    """Just the CasADi rollout calls for ``seconds`` of riding (no post-processing).
+
+    ``lean``: the Newton steps on the lean, the simulator's by default (None: the optimiser's).
+    """
     steps = max(1, round(integrate.CHUNK_S / dt))
-    rollout, backend = integrate.rollout_function(dt, steps, jit)
+    rollout, backend = integrate.rollout_function(dt, steps, jit, lean)
     pv = parameter_vector(problem.parameters())
     chunks = int(np.ceil(seconds / (steps * dt)))
     power = np.full((3, steps), 545.0)
@@ -67,8 +70,9 @@ def breakdown(problem, dt):
 
     def roll():
         return integrate.roll_out(
-            [0.0, 0.0], source.power_at, pv, dt, distance_m=problem.event.distance_m, stop_s=stop
-        )
+            [0.0, 0.0], source.power_at, pv, dt, distance_m=problem.event.distance_m,
+            stop_s=stop, lean_iterations=simulation.LEAN_NEWTON_ITERATIONS,
+        )  # fmt: skip
 
     grid, _ = roll()
     end, _ = postprocess.end_of_ride(grid, problem, source, pv)
@@ -137,12 +141,12 @@ def floor():
             contextlib.nullcontext() if lean is None else patched(physics, "tipping_angle", lean)
         )
         with context:
-            backend, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0)
+            backend, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0, None)
             instructions = integrate.step_function(0.01).n_instructions()
         rows.append((f"{name}; {instructions} instructions", n, med, low, backend))
     flat = lambda s, p: (0 * s, 0 * s + 0.2)  # noqa: E731
     with patched(model, "track_at", flat), patched(physics, "tipping_angle", variants[3][1]):
-        backend, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0)
+        backend, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0, None)
         instructions = integrate.step_function(0.01).n_instructions()
     rows.append(
         (
@@ -157,6 +161,33 @@ def floor():
     print("|---|---|---|---|")
     for name, n, med, low, backend in rows:
         print(f"| {name} ({backend}) | {n} | {1e3 * med:.1f} ms | {1e3 * low:.1f} ms |")
+
+
+def newton_rows(problem, reference):
+    """The 4 km at the default step with each count of Newton steps on the lean, against the
+    simulator's (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`): finish, worst split, and
+    the roll-out's cost (26,000 steps at 0.01 s, numpy buffers, compiled)."""
+    rows, saved = [], simulation.LEAN_NEWTON_ITERATIONS
+    finish = reference.finish_time_s
+    try:
+        for lean in (1, 2, 3):
+            simulation.LEAN_NEWTON_ITERATIONS = lean
+            ride = simulation.simulate(problem)
+            worst = max(
+                abs(a.time_s - b.time_s) for a, b in zip(ride.splits, reference.splits, strict=True)
+            )
+            _, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0, lean)
+            rows.append(
+                (
+                    f"{lean} Newton step(s) on the lean: 4 km finish; minus the simulator's "
+                    f"({saved}); worst half-lap split; roll-out of {n} steps",
+                    f"{ride.finish_time_s:.9f} s; {1e6 * (ride.finish_time_s - finish):+.3f} us; "
+                    f"{1e6 * worst:.3f} us; {1e3 * med:.1f} ms (min {1e3 * low:.1f})",
+                )
+            )
+    finally:
+        simulation.LEAN_NEWTON_ITERATIONS = saved
+    return rows
 
 
 def main():
@@ -183,6 +214,8 @@ def main():
             f"{finish:.6f} s",
         )
     )
+
+    rows.extend(newton_rows(problem, reference))
 
     for jit in (True, False):
         name, n, (med, low), (med_b, low_b) = rollout_only(problem, 0.01, jit, finish)

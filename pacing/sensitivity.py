@@ -75,6 +75,7 @@ from pacing.postprocess import ride_limits
 from pacing.problem import Problem, check_problem, check_single_rider
 from pacing.profile import PowerProfile, power_source
 from pacing.ride import UnfinishedRide
+from pacing.simulation import LEAN_NEWTON_ITERATIONS as SIMULATOR_LEAN
 from pacing.simulation import simulate
 from pacing.team.result import TeamPacing
 from pacing.team.sensitivity import team_sensitivity_report
@@ -123,7 +124,7 @@ def _adjoint_functions(dt: float, steps: int) -> tuple[ca.Function, ca.Function]
     n = len(PARAMETER_NAMES)
     x, power, p = ca.SX.sym("x", 2), ca.SX.sym("power", 3), ca.SX.sym("p", n)
     lam, grad, live = ca.SX.sym("lam", 2), ca.SX.sym("grad", n), ca.SX.sym("live")
-    x_next = step_function(dt)(x, power, p)[0]
+    x_next = step_function(dt, lean_iterations=SIMULATOR_LEAN)(x, power, p)[0]
     vjp = ca.jtimes(x_next, ca.vertcat(x, p), lam, True)
     one = ca.Function(
         "adjoint_step", [lam, grad, x, power, p], [vjp[:2], grad + vjp[2:]], {"cse": True}
@@ -181,7 +182,9 @@ def _rollout_states(problem: Problem, power_at, dt: float, pv: np.ndarray) -> np
     """States ``[s, v]`` at every step until the finish (or the gun), as simulate rolls out."""
     distance, stop = ride_limits(problem)
     x0 = [0.0, problem.event.start_speed_mps]
-    grid, _ = roll_out(x0, power_at, pv, dt, distance_m=distance, stop_s=stop)
+    grid, _ = roll_out(
+        x0, power_at, pv, dt, distance_m=distance, stop_s=stop, lean_iterations=SIMULATOR_LEAN
+    )
     if grid.s[-1] < distance:  # a time-limited event's roll-out always reaches the gun
         raise UnfinishedRide(grid.s[-1], distance, "no finish time to differentiate")
     return np.vstack([grid.s, grid.v])
@@ -224,7 +227,9 @@ def _simulation_gradient(
     xk1 = (
         states[:, k + 1]
         if states.shape[1] > k + 1
-        else step_function(dt)(xk, power[:, k], pv)[0].full().ravel()
+        else step_function(dt, lean_iterations=SIMULATOR_LEAN)(xk, power[:, k], pv)[0]
+        .full()
+        .ravel()
     )
     pk, pk1 = float(power_at(k * dt)), float(power_at((k + 1) * dt))
     if gun_tau is None:  # the crossing where simulate places it, then its derivatives there
@@ -232,13 +237,14 @@ def _simulation_gradient(
         if not xk[0] < distance <= xk1[0]:
             raise ValueError(f"the states given do not cross {distance:g} m in step {k}")
         wheel = RECORD_NAMES.index("v_wheel_mps")
-        record = record_function()
+        record = record_function(SIMULATOR_LEAN)
         mk, mk1 = (float(record(x, pw, pv)[wheel]) for x, pw in ((xk, pk), (xk1, pk1)))
         tau = float(hermite_crossing(distance, dt, xk[0], xk1[0], mk, mk1))
     else:
         tau = gun_tau
     h, slope, dh_xk, dh_xk1, dh_p = (
-        np.asarray(v).ravel() for v in crossing_function(dt)(tau, xk, xk1, pk, pk1, pv)
+        np.asarray(v).ravel()
+        for v in crossing_function(dt, SIMULATOR_LEAN)(tau, xk, xk1, pk, pk1, pv)
     )
     if gun_tau is None:
         # Implicit function theorem: H(tau, z) = D gives dT/dz = -dt (dH/dz) / (dH/dtau).
