@@ -138,12 +138,13 @@ def _start_values(problem: Problem, obs: Observations, offset: float) -> dict[st
     }
 
 
-def _evaluate(problem, power, obs, values, dt):
+def _evaluate(problem, power, obs, values, dt, samples=None):
     """Residuals (observed - model) of the intervals, the model's intervals and Jacobian.
 
-    The Jacobian has the columns of :data:`pacing.calibration.session.DIRECTIONS`.
+    The Jacobian has the columns of :data:`pacing.calibration.session.DIRECTIONS`;
+    ``samples`` is the fit's dict of power samples (:func:`session_jacobian`).
     """
-    times, jac = session_jacobian(problem, power, obs.targets_m, values, dt=dt)
+    times, jac = session_jacobian(problem, power, obs.targets_m, values, dt=dt, samples=samples)
     times, jac = np.append(times, 0.0), np.vstack([jac, np.zeros(jac.shape[1])])
     predicted = times[obs.end] - times[obs.start]  # index -1 is the start line at t = 0
     return obs.observed_s - predicted, jac[obs.end] - jac[obs.start], predicted
@@ -259,12 +260,14 @@ def calibrate(
 
     columns = [DIRECTIONS.index(name) for name in names]
     full: dict[bytes, np.ndarray] = {}
+    samples: dict = {}  # the power at the roll-outs' times, sampled once for the fit
 
     def evaluate(theta):
         try:
             r, jac, predicted = _evaluate(
-                problem, power, obs, {**values, **dict(zip(names, theta, strict=True))}, dt
-            )
+                problem, power, obs, {**values, **dict(zip(names, theta, strict=True))}, dt,
+                samples,
+            )  # fmt: skip
         except PowerEndsEarly:  # a trial step too slow for the rider: the step is refused
             if np.array_equal(theta, theta0):
                 raise

@@ -219,6 +219,7 @@ def _solve(problem, power, kept, timed, shared, names, theta0, dt, max_iteration
     m, columns = len(shared), [DIRECTIONS.index(n) for n in shared]
     sizes = [o.observed_s.size for o in timed]
     full: dict[bytes, np.ndarray] = {}
+    samples: dict = {}  # the power at the roll-outs' times, sampled once for the fit
     parameters = problem.parameters()
 
     def evaluate(theta):
@@ -228,7 +229,7 @@ def _solve(problem, power, kept, timed, shared, names, theta0, dt, max_iteration
         for k, (stretch, obs) in enumerate(zip(kept, timed, strict=True)):
             here = {**values, "start_speed_mps": theta[m + k], "clock_offset_s": stretch.start_s}
             try:
-                r, jac, predicted = _evaluate(problem, power, obs, here, dt)
+                r, jac, predicted = _evaluate(problem, power, obs, here, dt, samples)
             except PowerEndsEarly:  # a trial step too slow even on the rest of the file
                 if np.array_equal(theta, theta0):
                     raise

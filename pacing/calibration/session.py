@@ -222,8 +222,13 @@ def observations(*timed: ActualSplits | None, kinds: tuple[str, ...]) -> Observa
     )  # fmt: skip
 
 
-def _power_functions(power: PowerProfile, offset: float):
-    """Power [W] and its time derivative [W/s] against session time (profile time - offset)."""
+def _power_functions(power: PowerProfile, offset: float, samples: dict | None = None):
+    """Power [W] and its time derivative [W/s] against session time (profile time - offset).
+
+    With ``samples`` (a dict kept by the caller for one profile) each array of times asked
+    for is interpolated once and kept there: a fit's roll-outs ask for the same times at every
+    evaluation, and get the same numbers back.
+    """
 
     def power_at(t):
         return power.power_at(np.asarray(t) + offset)
@@ -234,7 +239,20 @@ def _power_functions(power: PowerProfile, offset: float):
             2 * SLOPE_STEP_S
         )
 
-    return power_at, slope_at
+    if samples is None:
+        return power_at, slope_at
+
+    def kept(function, kind):
+        def at(t):
+            t = np.asarray(t, dtype=float)
+            key = (kind, offset, t.size, float(t.flat[0]), float(t.flat[-1]), hash(t.tobytes()))
+            if key not in samples:
+                samples[key] = function(t)
+            return samples[key]
+
+        return at
+
+    return kept(power_at, "power"), kept(slope_at, "slope")
 
 
 def session_jacobian(
@@ -245,6 +263,7 @@ def session_jacobian(
     *,
     dt: float = CALIBRATION_DT_S,
     jit: bool = True,
+    samples: dict | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Times [s] at which the wheels pass each target, and their derivatives.
 
@@ -263,6 +282,10 @@ def session_jacobian(
         RK4 step [s].
     jit : bool
         Compile the roll-out.
+    samples : dict, optional
+        An empty dict that the caller keeps across the calls of one fit (one profile, one
+        ``dt``): the power sampled at the roll-out's times is kept in it, so each time is
+        interpolated once per fit instead of once per call (the same numbers).
 
     Returns
     -------
@@ -278,7 +301,7 @@ def session_jacobian(
     parameters.update({name: values[name] for name in MODEL_PARAMETERS})
     pv = parameter_vector(parameters)
     offset = values["clock_offset_s"]
-    power_at, slope_at = _power_functions(power, offset)
+    power_at, slope_at = _power_functions(power, offset, samples)
     last = float(targets_m[-1])
     stop = min(power.end_s - offset, time_limit_s(last))
     x0 = [0.0, values["start_speed_mps"]]
