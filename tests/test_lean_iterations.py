@@ -142,3 +142,24 @@ def test_the_calibrations_fit_with_two_newton_steps_is_the_fit_with_three(monkey
         # round-off of the crossings (1e-12 s) through the fit; the errors are 1e-6 of these
         assert abs(a.value - b.value) <= 1e-9 * abs(b.value), name
     assert abs(fast.parameters["cda_m2"].value - 0.205) < 1e-4
+
+
+def test_a_fits_power_samples_kept_across_evaluations_change_no_number():
+    problem = Problem(event=Event(4000.0, False, 14.0))
+    t = np.arange(0.0, 400.0, 1.0)
+    power = PowerProfile.from_points(t, 380.0 + 60.0 * np.sin(t / 30.0), "steady")
+    targets = 125.0 * np.arange(1, 40)
+    values = {"cda_m2": 0.21, "rolling_resistance": 0.003, "start_speed_mps": 14.0,
+              "clock_offset_s": 1.5}  # fmt: skip
+    samples: dict = {}
+    fresh = session.session_jacobian(problem, power, targets, values)
+    first = session.session_jacobian(problem, power, targets, values, samples=samples)
+    kept = len(samples)
+    assert kept > 0
+    moved = {**values, "cda_m2": 0.2}  # another evaluation of the same fit: the same times
+    again = session.session_jacobian(problem, power, targets, moved, samples=samples)
+    assert len(samples) == kept
+    for a, b in zip(fresh, first, strict=True):
+        assert np.array_equal(a, b)
+    for a, b in zip(session.session_jacobian(problem, power, targets, moved), again, strict=True):
+        assert np.array_equal(a, b)
