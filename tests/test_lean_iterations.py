@@ -163,3 +163,44 @@ def test_a_fits_power_samples_kept_across_evaluations_change_no_number():
         assert np.array_equal(a, b)
     for a, b in zip(session.session_jacobian(problem, power, targets, moved), again, strict=True):
         assert np.array_equal(a, b)
+
+
+def test_the_times_without_the_tangent_are_the_tangents_to_the_bit():
+    problem = Problem(event=Event(4000.0, False, 14.0))
+    t = np.arange(0.0, 400.0, 1.0)
+    power = PowerProfile.from_points(t, 380.0 + 60.0 * np.sin(t / 30.0), "steady")
+    targets = 125.0 * np.arange(1, 40)
+    values = {"cda_m2": 0.21, "rolling_resistance": 0.003, "start_speed_mps": 14.0,
+              "clock_offset_s": 1.5}  # fmt: skip
+    times, _ = session.session_jacobian(problem, power, targets, values)
+    assert np.array_equal(session._session_crossings(problem, power, targets, values), times)
+
+
+def test_trials_after_a_refused_step_by_residuals_alone_take_the_same_steps():
+    from pacing.calibration.least_squares import levenberg_marquardt
+
+    x = np.linspace(0.0, 4.0, 40)
+    observed = 2.0 * np.exp(-1.3 * x) + 0.01 * np.sin(7.0 * x)  # not the model: a minimum > 0
+    calls = {"full": 0, "residuals": 0}
+
+    def residuals(theta):
+        calls["residuals"] += 1
+        return observed - theta[0] * np.exp(-theta[1] * x)
+
+    def evaluate(theta):
+        calls["full"] += 1
+        e = np.exp(-theta[1] * x)
+        jac = -np.column_stack([e, -theta[0] * x * e])
+        return observed - theta[0] * e, jac, theta[0] * e
+
+    # a far start (rolling_resistance's bounds are wide enough for these values)
+    start, names = np.array([0.04, 0.001]), ["rolling_resistance", "rolling_resistance"]
+    plain = levenberg_marquardt(evaluate, start, names, 200)
+    full_only = calls["full"]
+    calls.update(full=0, residuals=0)
+    lazy = levenberg_marquardt(evaluate, start, names, 200, residuals)
+    assert calls["residuals"] > 0  # some step was refused, and the next tried cheaply
+    assert calls["full"] < full_only
+    assert lazy.iterations == plain.iterations and lazy.converged == plain.converged
+    for name in ("theta", "residuals", "jacobian", "predicted"):
+        assert np.array_equal(getattr(lazy, name), getattr(plain, name)), name

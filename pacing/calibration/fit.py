@@ -64,6 +64,7 @@ from pacing.calibration.session import (
     DIRECTIONS,
     Observations,
     PowerEndsEarly,
+    _session_crossings,
     bridge_gaps,
     observations,
     session_jacobian,
@@ -148,6 +149,28 @@ def _evaluate(problem, power, obs, values, dt, samples=None):
     times, jac = np.append(times, 0.0), np.vstack([jac, np.zeros(jac.shape[1])])
     predicted = times[obs.end] - times[obs.start]  # index -1 is the start line at t = 0
     return obs.observed_s - predicted, jac[obs.end] - jac[obs.start], predicted
+
+
+def _residuals(problem, power, obs, values, names, theta0, dt, samples):
+    """``theta -> residuals`` as :func:`_evaluate` gives them, to the bit, without the Jacobian.
+
+    From a roll-out without the tangent (:func:`pacing.calibration.session._session_crossings`);
+    None where the power ends before the last timed distance (a trial step refused).
+    """
+
+    def residuals(theta):
+        here = {**values, **dict(zip(names, theta, strict=True))}
+        try:
+            times = _session_crossings(problem, power, obs.targets_m, here, dt=dt,
+                                       samples=samples)  # fmt: skip
+        except PowerEndsEarly:
+            if np.array_equal(theta, theta0):
+                raise
+            return None
+        times = np.append(times, 0.0)
+        return obs.observed_s - (times[obs.end] - times[obs.start])
+
+    return residuals
 
 
 def _check(problem, power, splits, speed_channel, clock_offset_s, fit, dt, max_iterations,
@@ -276,7 +299,8 @@ def calibrate(
         return r, jac[:, columns], predicted
 
     theta0 = np.array([values[n] for n in names])
-    solution = levenberg_marquardt(evaluate, theta0, names, max_iterations)
+    residuals = _residuals(problem, power, obs, values, names, theta0, dt, samples)
+    solution = levenberg_marquardt(evaluate, theta0, names, max_iterations, residuals)
     theta, r, jac = solution.theta, solution.residuals, solution.jacobian
     converged = _converged(solution, names, found)
     std, correlation = precision(r, jac)

@@ -87,6 +87,7 @@ def levenberg_marquardt(
     theta: np.ndarray,
     fit: Sequence[str],
     max_iterations: int,
+    residuals: Callable[[np.ndarray], np.ndarray | None] | None = None,
 ) -> LeastSquares:
     """Minimise the squared residuals that ``evaluate`` gives, from ``theta``.
 
@@ -102,6 +103,12 @@ def levenberg_marquardt(
         Names of the values (keys of :data:`BOUNDS` and :data:`SCALES`).
     max_iterations : int
         Iterations before giving up.
+    residuals : callable, optional
+        ``theta -> residuals`` (or None, as ``evaluate``), the same residuals to the bit
+        without the Jacobian, cheaper. After a refused step the next trial is tried with it
+        first, and evaluated in full only if it is taken: near the minimum the damping may
+        rise through several refused steps in a row, none of whose Jacobians is used. The
+        steps taken, and so the result, are the same with it or without.
     """
     low = np.array([BOUNDS[n][0] for n in fit])
     high = np.array([BOUNDS[n][1] for n in fit])
@@ -114,28 +121,43 @@ def levenberg_marquardt(
             "splits and the clock offset"
         )
     r, jac, predicted = first
-    cost, damping = float(r @ r), 1e-3
+    cost, damping, refused = float(r @ r), 1e-3, False
     for iteration in range(1, max_iterations + 1):
         delta = _step(r, jac, damping)
         trial = np.clip(theta + delta, low, high)
-        evaluated = evaluate(trial)
-        if evaluated is None:
-            cost_new = math.inf
-        else:
+        cost_new, evaluated = _tried(evaluate, residuals if refused else None, trial, cost)
+        if evaluated is not None and cost_new <= cost:
             r_new, jac_new, predicted_new = evaluated
-            cost_new = float(r_new @ r_new)
-        if cost_new <= cost:
             moved = np.abs(trial - theta)
             theta, r, jac, predicted = trial, r_new, jac_new, predicted_new
             small = np.all(moved <= np.maximum(STEP_TOLERANCE * precision(r, jac)[0], tiny))
             if small or cost - cost_new <= COST_TOLERANCE * cost:
                 return LeastSquares(theta, r, jac, predicted, iteration, True)
-            cost, damping = cost_new, max(damping / 10, 1e-9)
+            cost, damping, refused = cost_new, max(damping / 10, 1e-9), False
         else:
-            damping *= 10
+            damping, refused = damping * 10, True
             if damping > 1e12:
                 break
     return LeastSquares(theta, r, jac, predicted, max_iterations, False)
+
+
+def _tried(evaluate, residuals, trial: np.ndarray, cost: float) -> tuple[float, Evaluation | None]:
+    """The squared residuals at ``trial`` and, unless it is refused, its evaluation.
+
+    With ``residuals`` these come from it first, and ``evaluate`` is called only for a step
+    that lowers the squared residuals below ``cost`` (and so is taken).
+    """
+    if residuals is not None:
+        r = residuals(trial)
+        if r is None:
+            return math.inf, None
+        cost_new = float(r @ r)
+        if not cost_new <= cost:
+            return cost_new, None
+    evaluated = evaluate(trial)
+    if evaluated is None:
+        return math.inf, None
+    return float(evaluated[0] @ evaluated[0]), evaluated
 
 
 def precision(r: np.ndarray, jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

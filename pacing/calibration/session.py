@@ -30,6 +30,8 @@ import numpy as np
 from pacing.integrate import (
     TANGENT_EXTRA,
     crossing_derivatives,
+    crossings,
+    roll_out,
     roll_out_tangent,
     time_limit_s,
 )
@@ -297,6 +299,43 @@ def session_jacobian(
     ValueError
         If the profile ends before the wheels reach the last target.
     """
+    pv, power_at, slope_at, x0, last, stop = _ride(problem, power, targets_m, values, samples)
+    grid, tangent = roll_out_tangent(x0, power_at, slope_at, pv, dt, MODEL_PARAMETERS,
+                                     distance_m=last, stop_s=stop, jit=jit,
+                                     lean_iterations=LEAN_NEWTON_ITERATIONS)  # fmt: skip
+    _check_reached(grid, power, values["clock_offset_s"], last)
+    seeds = np.zeros((len(PARAMETER_NAMES), len(MODEL_PARAMETERS) + len(TANGENT_EXTRA)))
+    for j, name in enumerate(MODEL_PARAMETERS):
+        seeds[PARAMETER_NAMES.index(name), j] = 1.0
+    return crossing_derivatives(grid, tangent, targets_m, pv, seeds)
+
+
+def _session_crossings(
+    problem: Problem,
+    power: PowerProfile,
+    targets_m: np.ndarray,
+    values: dict[str, float],
+    *,
+    dt: float = CALIBRATION_DT_S,
+    jit: bool = True,
+    samples: dict | None = None,
+) -> np.ndarray:
+    """:func:`session_jacobian`'s times [s] alone, from a roll-out without the tangent.
+
+    Its states are the tangent roll-out's to the bit (the same step, the same Newton count),
+    so are the crossing times; it costs a third as much. For a trial step the least squares
+    may refuse, whose Jacobian would not be used.
+    """
+    pv, power_at, _, x0, last, stop = _ride(problem, power, targets_m, values, samples)
+    grid, _ = roll_out(x0, power_at, pv, dt, distance_m=last, stop_s=stop, jit=jit,
+                       lean_iterations=LEAN_NEWTON_ITERATIONS)  # fmt: skip
+    _check_reached(grid, power, values["clock_offset_s"], last)
+    k, tau = crossings(grid, targets_m)
+    return (k + tau) * float(grid.t[1] - grid.t[0])  # as crossing_derivatives gives them
+
+
+def _ride(problem, power, targets_m, values, samples):
+    """Parameter vector, power and slope functions, start state, last target and stop [s]."""
     parameters = problem.parameters()
     parameters.update({name: values[name] for name in MODEL_PARAMETERS})
     pv = parameter_vector(parameters)
@@ -304,20 +343,17 @@ def session_jacobian(
     power_at, slope_at = _power_functions(power, offset, samples)
     last = float(targets_m[-1])
     stop = min(power.end_s - offset, time_limit_s(last))
-    x0 = [0.0, values["start_speed_mps"]]
-    grid, tangent = roll_out_tangent(x0, power_at, slope_at, pv, dt, MODEL_PARAMETERS,
-                                     distance_m=last, stop_s=stop, jit=jit,
-                                     lean_iterations=LEAN_NEWTON_ITERATIONS)  # fmt: skip
+    return pv, power_at, slope_at, [0.0, values["start_speed_mps"]], last, stop
+
+
+def _check_reached(grid, power: PowerProfile, offset: float, last: float) -> None:
+    """PowerEndsEarly if the roll-out stopped before the last timed distance ``last`` [m]."""
     if grid.s[-1] < last:
         raise PowerEndsEarly(
             f"{power.source}: the power ends {power.end_s - offset:.1f} s after the start with "
             f"the wheels at {grid.s[-1]:.0f} m, before the last timed distance {last:g} m "
             f"(cut the window later, or check the clock offset and the splits)"
         )
-    seeds = np.zeros((len(PARAMETER_NAMES), len(MODEL_PARAMETERS) + len(TANGENT_EXTRA)))
-    for j, name in enumerate(MODEL_PARAMETERS):
-        seeds[PARAMETER_NAMES.index(name), j] = 1.0
-    return crossing_derivatives(grid, tangent, targets_m, pv, seeds)
 
 
 def session_times(
