@@ -287,10 +287,8 @@ def calibrate(
 
     def evaluate(theta):
         try:
-            r, jac, predicted = _evaluate(
-                problem, power, obs, {**values, **dict(zip(names, theta, strict=True))}, dt,
-                samples,
-            )  # fmt: skip
+            here = {**values, **dict(zip(names, theta, strict=True))}
+            r, jac, predicted = _evaluate(problem, power, obs, here, dt, samples)
         except PowerEndsEarly:  # a trial step too slow for the rider: the step is refused
             if np.array_equal(theta, theta0):
                 raise
