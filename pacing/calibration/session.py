@@ -30,6 +30,8 @@ import numpy as np
 from pacing.integrate import (
     TANGENT_EXTRA,
     crossing_derivatives,
+    crossings,
+    roll_out,
     roll_out_tangent,
     time_limit_s,
 )
@@ -42,6 +44,7 @@ __all__ = [
     "BRIDGE_SAMPLES",
     "CALIBRATION_DT_S",
     "DIRECTIONS",
+    "LEAN_NEWTON_ITERATIONS",
     "SLOPE_STEP_S",
     "Observations",
     "PowerEndsEarly",
@@ -59,6 +62,12 @@ times are within 0.05 ms of the 0.05 s step's, far inside a timing system's mill
 the fitted drag area within 2e-6 m^2, far below the fits' standard errors (0.0013-0.0046
 m^2; tests/test_calibration_speed.py holds it to 1e-5 m^2 and the crossings to 1 ms;
 benchmarks/README.md, "Calibration in under a second")."""
+
+LEAN_NEWTON_ITERATIONS = 2
+"""Newton steps on the lean (eq. 9-10) in the calibration's tangent roll-out, against the
+optimiser's three (:data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`): two leave the lean
+within 4e-12 rad of three's, so every crossing and fitted value moves by round-off only, for a
+fifth of the tangent roll-out's time (benchmarks/README.md)."""
 
 MODEL_PARAMETERS: tuple[str, ...] = ("cda_m2", "rolling_resistance")
 """Model parameters the session's Jacobian differentiates by."""
@@ -215,8 +224,13 @@ def observations(*timed: ActualSplits | None, kinds: tuple[str, ...]) -> Observa
     )  # fmt: skip
 
 
-def _power_functions(power: PowerProfile, offset: float):
-    """Power [W] and its time derivative [W/s] against session time (profile time - offset)."""
+def _power_functions(power: PowerProfile, offset: float, samples: dict | None = None):
+    """Power [W] and its time derivative [W/s] against session time (profile time - offset).
+
+    With ``samples`` (a dict kept by the caller for one profile) each array of times asked
+    for is interpolated once and kept there: a fit's roll-outs ask for the same times at every
+    evaluation, and get the same numbers back.
+    """
 
     def power_at(t):
         return power.power_at(np.asarray(t) + offset)
@@ -227,7 +241,20 @@ def _power_functions(power: PowerProfile, offset: float):
             2 * SLOPE_STEP_S
         )
 
-    return power_at, slope_at
+    if samples is None:
+        return power_at, slope_at
+
+    def kept(function, kind):
+        def at(t):
+            t = np.asarray(t, dtype=float)
+            key = (kind, offset, t.size, float(t.flat[0]), float(t.flat[-1]), hash(t.tobytes()))
+            if key not in samples:
+                samples[key] = function(t)
+            return samples[key]
+
+        return at
+
+    return kept(power_at, "power"), kept(slope_at, "slope")
 
 
 def session_jacobian(
@@ -238,6 +265,7 @@ def session_jacobian(
     *,
     dt: float = CALIBRATION_DT_S,
     jit: bool = True,
+    samples: dict | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Times [s] at which the wheels pass each target, and their derivatives.
 
@@ -256,6 +284,10 @@ def session_jacobian(
         RK4 step [s].
     jit : bool
         Compile the roll-out.
+    samples : dict, optional
+        An empty dict that the caller keeps across the calls of one fit (one profile, one
+        ``dt``): the power sampled at the roll-out's times is kept in it, so each time is
+        interpolated once per fit instead of once per call (the same numbers).
 
     Returns
     -------
@@ -267,26 +299,61 @@ def session_jacobian(
     ValueError
         If the profile ends before the wheels reach the last target.
     """
+    pv, power_at, slope_at, x0, last, stop = _ride(problem, power, targets_m, values, samples)
+    grid, tangent = roll_out_tangent(x0, power_at, slope_at, pv, dt, MODEL_PARAMETERS,
+                                     distance_m=last, stop_s=stop, jit=jit,
+                                     lean_iterations=LEAN_NEWTON_ITERATIONS)  # fmt: skip
+    _check_reached(grid, power, values["clock_offset_s"], last)
+    seeds = np.zeros((len(PARAMETER_NAMES), len(MODEL_PARAMETERS) + len(TANGENT_EXTRA)))
+    for j, name in enumerate(MODEL_PARAMETERS):
+        seeds[PARAMETER_NAMES.index(name), j] = 1.0
+    return crossing_derivatives(grid, tangent, targets_m, pv, seeds)
+
+
+def _session_crossings(
+    problem: Problem,
+    power: PowerProfile,
+    targets_m: np.ndarray,
+    values: dict[str, float],
+    *,
+    dt: float = CALIBRATION_DT_S,
+    jit: bool = True,
+    samples: dict | None = None,
+) -> np.ndarray:
+    """:func:`session_jacobian`'s times [s] alone, from a roll-out without the tangent.
+
+    Its states are the tangent roll-out's to the bit (the same step, the same Newton count),
+    so are the crossing times; it costs a third as much. For a trial step the least squares
+    may refuse, whose Jacobian would not be used.
+    """
+    pv, power_at, _, x0, last, stop = _ride(problem, power, targets_m, values, samples)
+    grid, _ = roll_out(x0, power_at, pv, dt, distance_m=last, stop_s=stop, jit=jit,
+                       lean_iterations=LEAN_NEWTON_ITERATIONS)  # fmt: skip
+    _check_reached(grid, power, values["clock_offset_s"], last)
+    k, tau = crossings(grid, targets_m)
+    return (k + tau) * float(grid.t[1] - grid.t[0])  # as crossing_derivatives gives them
+
+
+def _ride(problem, power, targets_m, values, samples):
+    """Parameter vector, power and slope functions, start state, last target and stop [s]."""
     parameters = problem.parameters()
     parameters.update({name: values[name] for name in MODEL_PARAMETERS})
     pv = parameter_vector(parameters)
     offset = values["clock_offset_s"]
-    power_at, slope_at = _power_functions(power, offset)
+    power_at, slope_at = _power_functions(power, offset, samples)
     last = float(targets_m[-1])
     stop = min(power.end_s - offset, time_limit_s(last))
-    x0 = [0.0, values["start_speed_mps"]]
-    grid, tangent = roll_out_tangent(x0, power_at, slope_at, pv, dt, MODEL_PARAMETERS,
-                                     distance_m=last, stop_s=stop, jit=jit)  # fmt: skip
+    return pv, power_at, slope_at, [0.0, values["start_speed_mps"]], last, stop
+
+
+def _check_reached(grid, power: PowerProfile, offset: float, last: float) -> None:
+    """PowerEndsEarly if the roll-out stopped before the last timed distance ``last`` [m]."""
     if grid.s[-1] < last:
         raise PowerEndsEarly(
             f"{power.source}: the power ends {power.end_s - offset:.1f} s after the start with "
             f"the wheels at {grid.s[-1]:.0f} m, before the last timed distance {last:g} m "
             f"(cut the window later, or check the clock offset and the splits)"
         )
-    seeds = np.zeros((len(PARAMETER_NAMES), len(MODEL_PARAMETERS) + len(TANGENT_EXTRA)))
-    for j, name in enumerate(MODEL_PARAMETERS):
-        seeds[PARAMETER_NAMES.index(name), j] = 1.0
-    return crossing_derivatives(grid, tangent, targets_m, pv, seeds)
 
 
 def session_times(

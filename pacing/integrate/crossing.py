@@ -84,17 +84,18 @@ def hermite_crossing(
     lo, hi = np.zeros_like(targets), np.ones_like(targets)
     tau = (targets - s0) / (s1 - s0)
     scale = np.maximum(np.abs(targets), 1.0)
-    for _ in range(60):
-        value, slope = hermite(tau, h, s0, s1, m0, m1)
-        f = value - targets
-        if np.all(np.abs(f) <= 1e-13 * scale):
-            break
-        lo = np.where(f < 0, tau, lo)
-        hi = np.where(f > 0, tau, hi)
-        with np.errstate(divide="ignore", invalid="ignore"):
+    tolerance = 1e-13 * scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(60):
+            value, slope = hermite(tau, h, s0, s1, m0, m1)
+            f = value - targets
+            if np.all(np.abs(f) <= tolerance):
+                break
+            lo = np.where(f < 0, tau, lo)
+            hi = np.where(f > 0, tau, hi)
             newton = tau - f / slope
-        inside = np.isfinite(newton) & (newton > lo) & (newton < hi)
-        tau = np.where(inside, newton, 0.5 * (lo + hi))
+            inside = np.isfinite(newton) & (newton > lo) & (newton < hi)
+            tau = np.where(inside, newton, 0.5 * (lo + hi))
     return tau
 
 
@@ -117,29 +118,32 @@ def crossings(grid: Grid, targets: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
 # Crossings and their derivatives
 
 
-_CROSSING: dict[float, ca.Function] = {}
+_CROSSING: dict[tuple[float, int | None], ca.Function] = {}
 
 
-def crossing_function(dt: float) -> ca.Function:
+def crossing_function(dt: float, lean_iterations: int | None = None) -> ca.Function:
     """``(tau, x_k, x_k1, P_k, P_k1, p) -> (H, dH/dtau, dH/dx_k, dH/dx_k1, dH/dp)``.
 
     ``H`` is the Hermite interpolant of distance over the step ``[t_k, t_k + dt]`` through
     ``s_k`` and ``s_k1`` with the wheel speeds there as slopes, as :func:`crossings` places
     a crossing. By the implicit function theorem a crossing time ``T = (k + tau) dt`` of a
-    distance ``D = H(tau, z)`` moves with ``dT/dz = -dt (dH/dz) / (dH/dtau)``.
+    distance ``D = H(tau, z)`` moves with ``dT/dz = -dt (dH/dz) / (dH/dtau)``. The wheel
+    speeds come from the model with ``lean_iterations`` Newton steps on the lean
+    (:func:`pacing.integrate.step.record_function`), as the roll-out's grid had them.
     """
     dt = check_dt(dt)
-    if dt not in _CROSSING:
-        record = record_function()
+    key = (dt, lean_iterations)
+    if key not in _CROSSING:
+        record = record_function(lean_iterations)
         wheel = REC["v_wheel_mps"]
         tau = ca.SX.sym("tau")
         xk, xk1 = ca.SX.sym("x_k", 2), ca.SX.sym("x_k1", 2)
         pk, pk1 = ca.SX.sym("P_k"), ca.SX.sym("P_k1")
         p = ca.SX.sym("p", len(PARAMETER_NAMES))
         h, _ = hermite(tau, dt, xk[0], xk1[0], record(xk, pk, p)[wheel], record(xk1, pk1, p)[wheel])
-        _CROSSING[dt] = ca.Function(
+        _CROSSING[key] = ca.Function(
             "crossing",
             [tau, xk, xk1, pk, pk1, p],
             [h, ca.gradient(h, tau), ca.gradient(h, xk), ca.gradient(h, xk1), ca.gradient(h, p)],
         )
-    return _CROSSING[dt]
+    return _CROSSING[key]

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from pacing import _function_cache, _gcc
 from pacing._gcc import jit_unavailable
-from pacing.integrate.step import RECORD_NAMES, check_dt, record_function, step_function
+from pacing.integrate.step import RECORD_NAMES, check_dt, record_at, step_function
 from pacing.model.dynamics import PARAMETER_NAMES
 
 __all__ = [
@@ -48,7 +49,7 @@ runs in CasADi's virtual machine instead (the same numbers, slower). The largest
 (``dt = 0.001`` s, 20,000 steps a call) compiles in about 1 s, so only a stuck compiler
 reaches it."""
 
-_ROLLOUTS: dict[tuple[float, int, bool], tuple[ca.Function, str]] = {}
+_ROLLOUTS: dict[tuple[float, int, bool, int | None], tuple[ca.Function, str]] = {}
 
 
 # --------------------------------------------------------------------------------------------
@@ -95,12 +96,14 @@ def function_tag(dt: float, steps: int) -> str:
     return f"{dt:.9g}".replace(".", "p").replace("-", "m") + f"_{int(steps)}"
 
 
-def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Function, str]:
+def rollout_function(
+    dt: float, steps: int, jit: bool = True, lean_iterations: int | None = None
+) -> tuple[ca.Function, str]:
     """``steps`` RK4 steps of :func:`step_function` rolled out with ``Function.mapaccum``.
 
     ``(x0=[s, v], power (3 x steps), p) -> (x (2 x steps), record (len(RECORD_NAMES) x
     steps))``: the state after each step and the record at the start of each. Built once
-    per ``(dt, steps, jit)`` and cached for the process.
+    per ``(dt, steps, jit, lean_iterations)`` and cached for the process.
 
     Parameters
     ----------
@@ -113,6 +116,8 @@ def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Functi
         (:func:`pacing._function_cache.compiled_or_vm`). If no compiler is found or
         compilation fails, the CasADi virtual machine is used instead (a failed compile warns,
         once a process); the second value returned says which.
+    lean_iterations : int, optional
+        Newton steps on the lean (:func:`step_function`); None takes the optimiser's.
 
     Returns
     -------
@@ -120,10 +125,12 @@ def rollout_function(dt: float, steps: int, jit: bool = True) -> tuple[ca.Functi
         The rollout and ``"casadi-jit"`` or ``"casadi-vm"``.
     """
     dt = check_dt(dt)
-    key = (dt, int(steps), bool(jit))
+    key = (dt, int(steps), bool(jit), lean_iterations)
     if key not in _ROLLOUTS:
-        name = f"rk4_rollout_{function_tag(dt, steps)}"
-        _ROLLOUTS[key] = _accumulated(step_function(dt), name, 3, int(steps), jit)
+        lean = "" if lean_iterations is None else f"_lean{int(lean_iterations)}"
+        name = f"rk4_rollout_{function_tag(dt, steps)}{lean}"
+        step = step_function(dt, lean_iterations=lean_iterations)
+        _ROLLOUTS[key] = _accumulated(step, name, 3, int(steps), jit)
     return _ROLLOUTS[key]
 
 
@@ -171,14 +178,41 @@ class Grid:
     """Commanded power at each step time [W], ``(K+1,)``."""
     hermite: bool
     """Crossings on the Hermite interpolant (RK4) or linear within a step (the paper)."""
+    lean_iterations: int | None = None
+    """Newton steps on the lean of the model that made it (:func:`rollout_function`), for
+    records evaluated between its steps; None for the optimiser's count."""
 
 
 CHUNKS_RESERVED = 16
-"""Chunks of :data:`CHUNK_S` for which a roll-out reserves its arrays at once (5 min 20 s of
-riding; a longer ride doubles them as it goes). Pages are only touched as they are filled."""
+"""Chunks of :data:`CHUNK_S` for which a roll-out reserves its arrays at once at least (5 min
+20 s of riding; a longer ride doubles them as it goes). Pages are only touched as they are
+filled."""
+
+RESERVED_BYTES = 64 * 2**20
+"""Most a roll-out reserves for its states and records at once beyond :data:`CHUNKS_RESERVED`
+[bytes]: up to this, the arrays are reserved for the whole of its longest time (``stop_s``),
+so an hour's tangent roll-out never copies them to grow."""
 
 
-def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, slope_at=None):
+def _reserved(horizon_s: float, dt: float, steps: int, row_bytes: int) -> int:
+    """Chunks to reserve for a ride of at most ``horizon_s`` [s] (:data:`RESERVED_BYTES`)."""
+    if not math.isfinite(horizon_s):
+        return CHUNKS_RESERVED
+    needed = math.ceil(horizon_s / (steps * dt)) + 1
+    return max(CHUNKS_RESERVED, min(needed, RESERVED_BYTES // (steps * row_bytes)))
+
+
+def _chunks(
+    rollout: ca.Function,
+    x: np.ndarray,
+    power_at,
+    pv,
+    dt,
+    steps,
+    done,
+    slope_at=None,
+    horizon_s: float = math.inf,
+):
     """Call ``rollout`` chunk by chunk from ``x`` until ``done(x, t)``; states and records.
 
     Numpy arrays are bound to the function's buffers: no copies through ``casadi.DM``.
@@ -189,32 +223,61 @@ def _chunks(rollout: ca.Function, x: np.ndarray, power_at, pv, dt, steps, done, 
     The state's and the power input's sizes are the function's: a tangent roll-out
     (:func:`pacing.integrate.tangent.tangent_rollout_function`) carries its sensitivities in
     the state and takes the power's time derivative (``slope_at``, [W/s]) in rows 3-5 of its
-    power input.
+    power input. ``horizon_s`` is the longest the ride may last [s] (its ``stop_s``), for the
+    room reserved (:func:`_reserved`).
     """
     n_x, n_power = rollout.size1_in(0), rollout.size1_in(1)
     buffer, evaluate = rollout.buffer()
     x0, power = np.empty(n_x), np.empty((steps, n_power))
     for i, array in enumerate((x0, power, pv)):
         buffer.set_arg(i, array.data)
-    states = np.empty((CHUNKS_RESERVED * steps + 1, n_x))
-    records = np.empty((CHUNKS_RESERVED * steps + 1, len(RECORD_NAMES)))
+    reserved = _reserved(horizon_s, dt, steps, 8 * (n_x + len(RECORD_NAMES)))
+    states = np.empty((reserved * steps + 1, n_x))
+    records = np.empty((reserved * steps + 1, len(RECORD_NAMES)))
     states[0], k0 = x, 0
-    sampled = ((power_at, 0),) if slope_at is None else ((power_at, 0), (slope_at, 3))
-    offsets = np.arange(steps)
-    within = np.array([0.0, dt / 2, dt])  # the three sample times of a step, one call for all
+    sampled = _Sampled(power_at, slope_at, n_power, dt, steps)
     while True:
         if k0 + steps >= records.shape[0]:  # a long ride: twice the room
             states, records = (_doubled(array, k0 + 1) for array in (states, records))
         buffer.set_res(0, states[k0 + 1 : k0 + 1 + steps].data)
         buffer.set_res(1, records[k0 : k0 + steps].data)
         x0[:] = states[k0]
-        tk = (k0 + offsets) * dt
-        for function, row in sampled:
-            power[:, row : row + 3] = function((tk[:, None] + within).ravel()).reshape(steps, 3)
+        power[:] = sampled.chunk(k0)
         evaluate()
         k0 += steps
         if done(states[k0], k0 * dt):
             return states[: k0 + 1], records[: k0 + 1]
+
+
+CHUNKS_SAMPLED = 4
+"""Chunks whose power a roll-out samples in one call (:class:`_Sampled`)."""
+
+
+class _Sampled:
+    """The power input of a roll-out's chunks, sampled :data:`CHUNKS_SAMPLED` chunks a call.
+
+    Each step's three sample times ``t_k``, ``t_k + dt/2``, ``t_k + dt`` (``t_k = k dt``,
+    exactly as a chunk's own would be) for that many chunks at once: one call of the power
+    (and of its slope) per 4 chunks instead of one per chunk, the same numbers. Ahead of the
+    ride by at most 3 chunks, which it may never reach (tens of microseconds of work).
+    """
+
+    def __init__(self, power_at, slope_at, n_power: int, dt: float, steps: int):
+        self.functions = ((power_at, 0),) if slope_at is None else ((power_at, 0), (slope_at, 3))
+        self.dt, self.steps = dt, steps
+        self.first, self.values = 0, np.empty((0, n_power))
+
+    def chunk(self, k0: int) -> np.ndarray:
+        """``(steps, n_power)`` power input of the chunk from step ``k0``."""
+        if not self.first <= k0 < self.first + self.values.shape[0]:
+            n = CHUNKS_SAMPLED * self.steps
+            tk = (k0 + np.arange(n)) * self.dt
+            times = (tk[:, None] + np.array([0.0, self.dt / 2, self.dt])).ravel()
+            values = np.empty((n, self.values.shape[1]))
+            for function, row in self.functions:
+                values[:, row : row + 3] = function(times).reshape(n, 3)
+            self.first, self.values = k0, values
+        return self.values[k0 - self.first : k0 - self.first + self.steps]
 
 
 def _doubled(array: np.ndarray, filled: int) -> np.ndarray:
@@ -224,17 +287,18 @@ def _doubled(array: np.ndarray, filled: int) -> np.ndarray:
     return grown
 
 
-def _grid(xs, records, power_at, pv, dt) -> Grid:
+def _grid(xs, records, power_at, pv, dt, lean_iterations: int | None = None) -> Grid:
     """The :class:`Grid` of a roll-out's states and records (:func:`_chunks`).
 
-    The record at the last state is evaluated here, into the records' last row; ``rec`` is
-    their transposed view, so no row-by-row copy is made.
+    The record at the last state is evaluated here (with ``lean_iterations``, as the
+    roll-out), into the records' last row; ``rec`` is their transposed view, so no
+    row-by-row copy is made.
     """
     t = np.arange(xs.shape[0]) * dt
     requested = power_at(t)
-    records[-1] = record_function()(xs[-1, :2], requested[-1], pv).full().ravel()
+    records[-1] = record_at(xs[-1, :2], requested[-1], pv, lean_iterations)
     s, v = np.ascontiguousarray(xs[:, 0]), np.ascontiguousarray(xs[:, 1])
-    return Grid(t, s, v, records.T, requested, True)
+    return Grid(t, s, v, records.T, requested, True, lean_iterations)
 
 
 def roll_out(
@@ -246,6 +310,7 @@ def roll_out(
     distance_m: float,
     stop_s: float,
     jit: bool = True,
+    lean_iterations: int | None = None,
 ) -> tuple[Grid, str]:
     """RK4 from ``x0 = [s, v]`` until the distance is passed or ``stop_s`` is reached.
 
@@ -265,6 +330,8 @@ def roll_out(
         Stop once the wheels pass this distance [m] or the time passes this [s].
     jit : bool
         Compile the roll-out (:func:`rollout_function`).
+    lean_iterations : int, optional
+        Newton steps on the lean (:func:`rollout_function`); None takes the optimiser's.
 
     Returns
     -------
@@ -272,10 +339,11 @@ def roll_out(
         The states and records at every step time, and the back end used.
     """
     steps = max(1, round(CHUNK_S / dt))
-    rollout, backend = rollout_function(dt, steps, jit)
+    rollout, backend = rollout_function(dt, steps, jit, lean_iterations)
     pv = np.ascontiguousarray(pv, dtype=float)
     x = np.asarray(x0, dtype=float)
     xs, records = _chunks(
-        rollout, x, power_at, pv, dt, steps, lambda x, t: x[0] >= distance_m or t >= stop_s
-    )
-    return _grid(xs, records, power_at, pv, dt), backend
+        rollout, x, power_at, pv, dt, steps, lambda x, t: x[0] >= distance_m or t >= stop_s,
+        horizon_s=stop_s,
+    )  # fmt: skip
+    return _grid(xs, records, power_at, pv, dt, lean_iterations), backend
