@@ -61,6 +61,11 @@ class Collocation:
         finish time (measured: 250.6832 s against 250.6821 s at a tenth of it). The
         statements of :mod:`pacing.optimal.events` scale it for a race longer than 4 km
         (:func:`pacing.optimal.events.smoothing_for`).
+    coarse : bool
+        Lay a distance phase's knots on the half-lap marks only between its first and last
+        lap (one interval per half lap, the track's pieces inside it): a mesh for a quick
+        solve whose optimum starts a long race's solve on the full mesh
+        (:mod:`pacing.optimal.warm`), not for an answer.
     """
 
     intervals: int = 160
@@ -69,6 +74,7 @@ class Collocation:
     time_intervals: int = 12
     first_lap_refinement: float = 2.0
     smoothing: float = SMOOTHING
+    coarse: bool = False
 
     def __post_init__(self):
         check_integer("collocation.intervals", self.intervals, 16, 20000)

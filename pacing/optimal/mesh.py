@@ -50,7 +50,10 @@ def build_mesh(
 ) -> Mesh:
     """Knots on every region boundary and half-lap mark; pieces shared out by length.
 
-    The mesh runs from ``start_m`` to ``finish_m`` (default the event's distance) [m].
+    The mesh runs from ``start_m`` to ``finish_m`` (default the event's distance) [m]. A
+    ``method.coarse`` mesh keeps only the half-lap marks between the first and the last lap
+    (one interval per half lap there): the quick solve that starts a long race's
+    (:mod:`pacing.optimal.warm`).
     """
     v = problem.velodrome
     lap = v.lap_length_m
@@ -59,8 +62,10 @@ def build_mesh(
     points = [(start_m, 0, -1)]
     for i in range(math.ceil(finish / lap) + 1):
         for j, e in enumerate(edges[:-1]):
-            if start_m + 1e-6 < i * lap + e < finish - 1e-6:
-                points.append((i * lap + e, i, j))
+            at = i * lap + e
+            kept = not method.coarse or j in (0, 5) or at < lap or at > finish - lap
+            if kept and start_m + 1e-6 < at < finish - 1e-6:
+                points.append((at, i, j))
     points.append((finish, 0, -2))
     starts = np.array([pt[0] for pt in points[:-1]])
     share = np.diff([pt[0] for pt in points]) * np.where(

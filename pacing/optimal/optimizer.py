@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from pacing._arguments import check_type
+from pacing.optimal import warm
 from pacing.optimal.collocation import Collocation, check_integer, check_number
 from pacing.optimal.events import statement_for
 from pacing.optimal.nlp_cache import CompileMode, check_compile_mode, library_for, solver_options
@@ -375,23 +376,8 @@ class PacingOptimizer:
         pvec = statement.parameters
         lbx, ubx = self.transcription.bounds(statement)
         args = {"p": pvec, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": self.ubg}
-        solver = self.solver
-        if start is not None:
-            args["x0"] = np.clip(
-                self.transcription.initial_guess(statement, start.raw["x"]), lbx, ubx
-            )
-            if warm_start:
-                solver = self._warm_solver
-                args["lam_x0"] = _fitted(start.raw["lam_x"], lbx.size)
-                args["lam_g0"] = _fitted(start.raw["lam_g"], self.lbg.size)
-        elif warm_start and self._previous is not None:
-            solver = self._warm_solver
-            args["x0"] = np.clip(self._previous["x"], lbx, ubx)
-            args["lam_x0"] = self._previous["lam_x"]
-            args["lam_g0"] = self._previous["lam_g"]
-        else:
-            args["x0"] = np.clip(self.transcription.initial_guess(statement), lbx, ubx)
         t0 = time.perf_counter()
+        solver, coarse_iterations = self._start(problem, statement, args, start, warm_start)
         sol = _run(solver, args)
         solve_s = time.perf_counter() - t0
         stats = solver.stats()
@@ -399,7 +385,7 @@ class PacingOptimizer:
         solver_stats = SolverStats(
             status=str(stats.get("return_status", "unknown")),
             success=bool(stats.get("success", False)),
-            iterations=int(stats.get("iter_count", -1)),
+            iterations=int(stats.get("iter_count", -1)) + coarse_iterations,
             build_s=self.build_s,
             solve_s=solve_s,
             objective=float(raw["f"][0]),
@@ -409,6 +395,39 @@ class PacingOptimizer:
             self._previous = raw
         solved = self.transcription.solved_parameters(raw["x"], pvec)  # any free ones solved
         return self._result(statement, {**raw, "parameters": solved}, solver_stats)
+
+    def _start(
+        self, problem: Problem, statement: OptimalControlProblem, args: dict[str, Any],
+        start: OptimalPacing | None, warm_start: bool,
+    ) -> tuple[ca.Function, int]:  # fmt: skip
+        """The solve's start in ``args``; the solver to run and the coarse iterations.
+
+        ``start``, the previous solution, a long race's coarse optimum or the guess.
+        """
+        lbx, ubx = args["lbx"], args["ubx"]
+        if start is not None:
+            args["x0"] = np.clip(
+                self.transcription.initial_guess(statement, start.raw["x"]), lbx, ubx
+            )
+            if not warm_start:
+                return self.solver, 0
+            args["lam_x0"] = _fitted(start.raw["lam_x"], lbx.size)
+            args["lam_g0"] = _fitted(start.raw["lam_g"], self.lbg.size)
+            return self._warm_solver, 0
+        if warm_start and self._previous is not None:
+            args["x0"] = np.clip(self._previous["x"], lbx, ubx)
+            args["lam_x0"] = self._previous["lam_x"]
+            args["lam_g0"] = self._previous["lam_g"]
+            return self._warm_solver, 0
+        carried = (
+            warm.coarse_start(self, problem) if warm.starts_coarse(statement, self.method) else None
+        )
+        if carried is None:
+            args["x0"] = np.clip(self.transcription.initial_guess(statement), lbx, ubx)
+            return self.solver, 0
+        args["x0"] = np.clip(carried["x0"], lbx, ubx)
+        args["lam_x0"], args["lam_g0"] = carried["lam_x0"], carried["lam_g0"]
+        return self._warm_solver, int(carried["iterations"])
 
     def _result(
         self, statement: OptimalControlProblem, raw: dict[str, Any], stats: SolverStats

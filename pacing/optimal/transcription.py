@@ -90,6 +90,9 @@ class Transcription:
         q = {name: pq[i] for i, name in enumerate(self.names)}
         self._blocks: list[tuple[str, tuple[int, int]]] = []
         self._g: list[tuple[ca.MX, float, float]] = []
+        self.g_blocks: list[tuple[str, tuple[int, int]]] = []
+        """The constraints ``g`` in order, as ``(name, (rows, cols))`` blocks (column-major):
+        ``"<phase>.res"``, ``".cont"``, ``".path"`` per phase, then each boundary condition."""
         self._g_told: list[ca.MX] = []  # the same constraints from :func:`_told_inputs`
         symbols: list[ca.MX] = []
         knots: dict[str, ca.MX] = {}
@@ -107,7 +110,8 @@ class Transcription:
             symbols.append(free)
             self._blocks.append((FREE_BLOCK, (len(self.free), 1)))
         for constraint in ocp.boundary:
-            self._add(constraint.expression(ends, q), constraint.lower, constraint.upper)
+            expr = constraint.expression(ends, q)
+            self._add(expr, constraint.lower, constraint.upper, name=constraint.name)
         self.nlp = {
             "x": ca.vertcat(*[ca.vec(s) for s in symbols]),
             "p": p,
@@ -163,8 +167,9 @@ class Transcription:
         h = ca.reshape(duration * ca.DM(fractions), 1, pm.intervals)
         return pm.phase.start + duration * ca.DM(shares), h
 
-    def _add(self, expr, lower, upper, told=None) -> None:
+    def _add(self, expr, lower, upper, told=None, *, name: str) -> None:
         """Constraints ``lower <= expr <= upper``; ``told``: ``expr`` from told inputs."""
+        self.g_blocks.append((name, expr.shape))
         self._g.append((ca.vec(expr), lower, upper))
         self._g_told.append(ca.vec(expr if told is None else told))
 
@@ -186,11 +191,11 @@ class Transcription:
         args = (x[:, :-1], xc, u, h, trk, ca.repmat(p, 1, n))
         res, x_end, path = interval.map(n)(*args)
         told = _told_inputs(interval, [_depends(a, variables) for a in args]).map(n)(*args)
-        self._add(res, 0.0, 0.0, told[0])
-        self._add(x_end - x[:, 1:], 0.0, 0.0, told[1] - x[:, 1:])
+        self._add(res, 0.0, 0.0, told[0], name=f"{phase.name}.res")
+        self._add(x_end - x[:, 1:], 0.0, 0.0, told[1] - x[:, 1:], name=f"{phase.name}.cont")
         # ``path`` is (paths x d, n): per interval, per collocation point, every path row.
         lower, upper = np.tile(phase.path_lower, d * n), np.tile(phase.path_upper, d * n)
-        self._add(path, lower, upper, told[2])
+        self._add(path, lower, upper, told[2], name=f"{phase.name}.path")
 
     def _smoothing(self, pm: PhaseMesh, u: ca.MX, problem: Problem):
         """The phase's penalty ``eps * integral (du/dsigma)^2``.

@@ -1,0 +1,91 @@
+"""A long race's start from its optimum on the coarse mesh (pacing.optimal.warm)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pacing.optimal import warm
+from pacing.optimal.collocation import Collocation
+from pacing.optimal.mesh import build_mesh, knot_positions
+from pacing.optimal.optimizer import PacingOptimizer
+from pacing.optimal.warm import interpolated, same_layout
+from pacing.problem import Event, Problem
+
+KILO = Problem(event=Event(distance_m=1000.0))
+"""Four laps: the first and the last full, the middle two coarse on the coarse mesh."""
+
+
+def _knots(problem, method):
+    mesh = build_mesh(problem, method, 10.0)
+    v = problem.velodrome
+    lengths = (v.lap_length_m, v.bend_radius_m, v.transition_length_m)
+    return mesh, np.asarray(knot_positions(mesh, *lengths)).ravel()
+
+
+def test_coarse_mesh_keeps_half_laps_and_is_coarse_through_the_middle():
+    problem = Problem(event=Event(distance_m=20000.0))
+    fine, fine_knots = _knots(problem, Collocation())
+    coarse, coarse_knots = _knots(problem, Collocation(coarse=True))
+    # Every half-lap mark stays a knot (the splits are read there), in the same order.
+    np.testing.assert_allclose(
+        coarse_knots[list(coarse.lap_marks)], fine_knots[list(fine.lap_marks)], atol=1e-9
+    )
+    assert coarse.lap_flags == fine.lap_flags
+    # One interval per half lap between the first and the last lap: 2 a lap, not about 10.
+    lap = problem.velodrome.lap_length_m
+    middle = (coarse_knots[:-1] >= lap) & (coarse_knots[:-1] < 20000.0 - lap)
+    np.testing.assert_allclose(np.diff(coarse_knots)[middle], lap / 2, atol=1e-9)
+    assert len(coarse_knots) < 0.3 * len(fine_knots)
+    # The first and the last lap keep the track's pieces.
+    first = fine_knots[fine_knots <= lap]
+    assert np.min(np.abs(coarse_knots[:, None] - first[None, :]), axis=0).max() < 1e-9
+
+
+@pytest.fixture(scope="module")
+def kilo_coarse():
+    optimiser = PacingOptimizer(KILO, Collocation(intervals=40, coarse=True))
+    return optimiser, optimiser.solve()
+
+
+def test_a_solution_carried_onto_its_own_mesh_is_itself(kilo_coarse):
+    optimiser, optimum = kilo_coarse
+    assert optimum.solver.success
+    pvec = optimiser.statement.parameters
+    t = optimiser.transcription
+    carried = interpolated(t, optimum.raw, t, pvec)
+    # The polynomials through the points give back the points (round-off only).
+    np.testing.assert_allclose(carried["x0"], optimum.raw["x"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(carried["lam_g0"], optimum.raw["lam_g"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(carried["lam_x0"], optimum.raw["lam_x"], rtol=1e-9, atol=1e-12)
+
+
+def test_the_fine_solve_from_the_coarse_optimum_finds_the_cold_optimum(kilo_coarse, monkeypatch):
+    coarse, _ = kilo_coarse
+    method = Collocation(intervals=40)
+    cold = PacingOptimizer(KILO, method).solve()
+    fine = PacingOptimizer(KILO, method)
+    assert same_layout(coarse.transcription, fine.transcription)
+    monkeypatch.setattr(warm, "COARSE_START_FROM_M", 500.0)
+    started = fine.solve()
+    assert cold.solver.success and started.solver.success
+    # One optimum: the tolerance is IPOPT's (1e-8) on a 60 s ride, not the mesh's.
+    assert started.timed_s == pytest.approx(cold.timed_s, abs=1e-6)
+    assert started.nodes["w_prime_balance_j"].min() >= -1e-3
+
+
+def test_a_short_race_never_starts_coarse(monkeypatch):
+    calls = []
+    monkeypatch.setattr(warm, "coarse_start", lambda optimiser, problem: calls.append(problem))
+    PacingOptimizer(KILO, Collocation(intervals=40)).solve()
+    assert calls == []
+
+
+def test_a_coarse_mesh_needs_the_same_layout():
+    a = PacingOptimizer(KILO, Collocation(intervals=40)).transcription
+    flying = dataclasses.replace(KILO, event=Event(distance_m=1000.0, standing_start=False,
+                                                   start_speed_mps=15.0))  # fmt: skip
+    b = PacingOptimizer(flying, Collocation(intervals=40)).transcription
+    assert not same_layout(a, b)
+    with pytest.raises(ValueError, match="more than their distance meshes"):
+        interpolated(a, {"x": [], "lam_x": [], "lam_g": []}, b, np.zeros(3))
