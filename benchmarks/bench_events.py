@@ -1,9 +1,10 @@
 """Solve time of the optimiser against the event's length, from 1 km to the hour.
 
 Run by hand: ``python benchmarks/bench_events.py [--distances 1000 4000 ...] [--variants]``.
-Prints a Markdown table for benchmarks/README.md: each event's intervals, IPOPT iterations,
-build and solve time (one fresh build and cold solve each, in one process) for the default
-rider and for CP 440 W with W' 20 kJ, then the built-in ``hour`` problem. ``--variants``
+Prints a Markdown table for benchmarks/README.md: each event's intervals, IPOPT iterations
+(a long race's coarse solve's included, :mod:`pacing.optimal.warm`), build and solve wall
+time and the process's CPU time (one fresh build and cold solve each, in one process) for
+the default rider and for CP 440 W with W' 20 kJ, then the built-in ``hour`` problem. ``--variants``
 adds the statements measured against each other (the plain pursuit, the length's smoothing
 alone, the rolled-out guess alone).
 """
@@ -39,11 +40,12 @@ STATEMENTS = {"race (default)": race, "pursuit": pursuit, "smoothing only": smoo
 
 
 def run(problem: Problem, statement=None) -> dict:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     opt = PacingOptimizer(problem, statement=statement)
     build = time.perf_counter() - t0
     result = opt.solve()
     return {
+        "cpu_s": time.process_time() - c0,
         "intervals": sum(opt.intervals.values()),
         "iterations": result.solver.iterations,
         "build_s": build,
@@ -57,7 +59,8 @@ def row(label, rider, r) -> str:
     unit = "m" if label == "hour" else "s"
     return (
         f"| {label} | {rider} | {r['intervals']} | {r['iterations']} | {r['build_s']:.2f} | "
-        f"{r['solve_s']:.2f} | {r['build_s'] + r['solve_s']:.2f} | {r['result']:.3f} {unit} | "
+        f"{r['solve_s']:.2f} | {r['build_s'] + r['solve_s']:.2f} | {r['cpu_s']:.2f} | "
+        f"{r['result']:.4f} {unit} | "
         f"{r['status']} |"
     )
 
@@ -73,8 +76,8 @@ def main():
           f"{ROLLED_GUESS_FROM_M:g} m")  # fmt: skip
     print()
     print("| event | rider | intervals | iterations | build [s] | solve [s] | total [s] | "
-          "result | status |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
+          "CPU [s] | result | status |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
     names = STATEMENTS if args.variants else {"race (default)": race}
     for d in args.distances:
         for label, rider in RIDERS.items():

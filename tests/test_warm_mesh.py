@@ -7,6 +7,7 @@ import pytest
 
 from pacing.optimal import warm
 from pacing.optimal.collocation import Collocation
+from pacing.optimal.events import race, time_limited
 from pacing.optimal.mesh import build_mesh, knot_positions
 from pacing.optimal.optimizer import PacingOptimizer
 from pacing.optimal.warm import interpolated, same_layout
@@ -89,3 +90,15 @@ def test_a_coarse_mesh_needs_the_same_layout():
     assert not same_layout(a, b)
     with pytest.raises(ValueError, match="more than their distance meshes"):
         interpolated(a, {"x": [], "lam_x": [], "lam_g": []}, b, np.zeros(3))
+
+
+def test_which_solves_start_coarse(monkeypatch):
+    monkeypatch.setattr(warm, "COARSE_START_FROM_M", 500.0)
+    kilo = race(KILO, Collocation(intervals=40))
+    assert warm.starts_coarse(kilo, Collocation(intervals=40))
+    assert not warm.starts_coarse(kilo, Collocation(intervals=40, coarse=True))
+    # A time-limited event never does (its coarse solve wandered, benchmarks/README.md).
+    minute = Problem(event=Event(distance_m=None, duration_s=60.0))
+    assert not warm.starts_coarse(time_limited(minute, Collocation(intervals=40)), Collocation())
+    monkeypatch.setattr(warm, "COARSE_START_FROM_M", 2000.0)
+    assert not warm.starts_coarse(kilo, Collocation(intervals=40))

@@ -47,10 +47,12 @@ the coarse mesh, carried onto the full mesh by :func:`interpolated` (benchmarks/
 def starts_coarse(statement: OptimalControlProblem, method: Collocation) -> bool:
     """Whether a cold solve of ``statement`` starts from its optimum on the coarse mesh.
 
-    Yes for a statement with a distance phase longer than :data:`COARSE_START_FROM_M`,
-    transcribed on the full mesh.
+    Yes for a race over a distance with a distance phase longer than
+    :data:`COARSE_START_FROM_M`, transcribed on the full mesh. Not for a time-limited event
+    (the hour): on the coarse mesh its solve wandered for over 600 iterations, where the full
+    mesh's cold solve takes 141 (benchmarks/README.md).
     """
-    if method.coarse:
+    if method.coarse or statement.result != "time":
         return False
     return any(
         ph.domain == "distance" and (ph.end or 0.0) - ph.start > COARSE_START_FROM_M
