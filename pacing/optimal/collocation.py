@@ -86,6 +86,10 @@ class Collocation:
         check_integer("collocation.time_intervals", self.time_intervals, 2, 20000)
         check_number("collocation.smoothing", self.smoothing, 0.0, 1.0)
         check_number("collocation.first_lap_refinement", self.first_lap_refinement, 1.0, 20.0)
+        if not isinstance(self.coarse, bool):
+            raise ArgumentTypeError(
+                f"collocation.coarse must be True or False, got {shown(self.coarse)}"
+            )
 
 
 def check_number(name: str, value: object, low: float, high: float) -> None:
