@@ -50,6 +50,7 @@ from pacing import _cache_files, _cache_lock, _gcc
 from pacing._cache_files import CacheEntry
 
 __all__ = [
+    "AUTO_COMPILE_VARIABLES",
     "CACHE_ENV",
     "CHECKSUM_SUFFIX",
     "COMPILER_FLAGS",
@@ -67,15 +68,26 @@ __all__ = [
     "check_compile_mode",
     "clear_cache",
     "compile_unavailable",
+    "compiles_at_once",
     "library_for",
     "nlp_key",
 ]
 
 CompileMode = Literal["auto", "yes", "no"]
 COMPILE_MODES: tuple[str, ...] = ("auto", "yes", "no")
-"""``"auto"``: a compiled library from the cache if there is one, else the VM (a compile
-only for an NLP that asks, :func:`library_for`'s ``auto_compiles``); ``"yes"``: compile on a
-cache miss (seconds, once per NLP structure); ``"no"``: always CasADi's virtual machine."""
+"""``"auto"``: a compiled library from the cache if there is one, else a compile on a miss
+where it pays (an NLP of :data:`AUTO_COMPILE_VARIABLES` or more, or one that asks:
+:func:`library_for`'s ``auto_compiles``), else the VM; ``"yes"``: compile on a cache miss
+(seconds, once per NLP structure); ``"no"``: always CasADi's virtual machine."""
+
+AUTO_COMPILE_VARIABLES = 20_000
+"""Variables from which ``"auto"`` compiles a single rider's NLP on a cache miss, at once.
+
+The VM's solve grows with the NLP's size (about 13 microseconds per variable and iteration),
+the compile hardly does (gcc spends its time on the interval functions' code, one per
+piece); measured on 2 cores (benchmarks/README.md, "Compile what pays"): the 4 km (3,127
+variables) solves in the VM in about 1 s against a compile of 5-7 s, the hour (about 44,000)
+in 45-53 s against 14.5 s of compile and 13.2 s compiled."""
 
 CACHE_ENV = _cache_files.CACHE_ENV
 """Environment variable naming the cache directory (overrides the platform's place)."""
@@ -163,6 +175,11 @@ def nlp_key(nlp: dict[str, ca.MX]) -> str:
         digest.update(b"\0" + part.encode())
     digest.update(b"\0" + FORMAT.encode())
     return digest.hexdigest()
+
+
+def compiles_at_once(nlp: dict[str, ca.MX]) -> bool:
+    """Whether ``"auto"`` compiles ``nlp`` on a miss: :data:`AUTO_COMPILE_VARIABLES` or more."""
+    return int(nlp["x"].numel()) >= AUTO_COMPILE_VARIABLES
 
 
 def _entry_path(key: str) -> str:
@@ -357,7 +374,8 @@ def library_for(
 
     ``mode`` is one of :data:`COMPILE_MODES`. With ``"yes"``, or ``"auto"`` when
     ``auto_compiles`` (an NLP the VM takes a good part of its compile to build at every run,
-    the team pursuit's) and there is a compiler, a miss compiles (and stores); if that cannot
+    the team pursuit's) or the NLP is large (:func:`compiles_at_once`), and there is a
+    compiler, a miss compiles (and stores); if that cannot
     be done (no gcc, a compiler or loader error, an unwritable cache) the reason is remembered
     (:func:`compile_unavailable`), no later compile is tried in this process, and the NLP runs
     in the VM: the same optimum, slower.
@@ -373,7 +391,7 @@ def library_for(
     compiler = _compiler()
     if mode == "no" or (compiler is None and mode == "auto"):
         return None
-    compiles = mode == "yes" or auto_compiles
+    compiles = mode == "yes" or auto_compiles or compiles_at_once(nlp)
     key, found, problem, ours = None, None, None, True
     try:
         key = nlp_key(nlp)

@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from pacing._arguments import check_type
+from pacing.optimal import nlp_background
 from pacing.optimal.collocation import Collocation, check_integer, check_number
 from pacing.optimal.events import statement_for
 from pacing.optimal.nlp_cache import CompileMode, check_compile_mode, library_for, solver_options
@@ -287,12 +288,33 @@ class PacingOptimizer:
             derivatives=self.transcription.derivative_nlp,
         )
         """The compiled library the NLP is evaluated with, or None (CasADi's VM)."""
-        options = solver_options(self.settings.options(), self.library)
-        self.solver = ca.nlpsol("pacing", "ipopt", self.library or nlp, options)
-        self._warm: ca.Function | None = None  # built on the first warm start
+        self.pending = self._background(nlp)
+        """A compile under way while the VM solves (:mod:`pacing.optimal.nlp_background`)."""
+        self._use(self.library)
         self.lbg, self.ubg = self.transcription.lbg, self.transcription.ubg
         self._previous: dict[str, np.ndarray] | None = None
         self.build_s = time.perf_counter() - t0
+
+    def _background(self, nlp: dict[str, ca.MX]) -> nlp_background.PendingLibrary | None:
+        """The NLP compiled in the background on an ``"auto"`` miss where that pays."""
+        if self.library is not None or self.settings.compile != "auto" or self.AUTO_COMPILES:
+            return None
+        return nlp_background.start(nlp, self.transcription.derivative_nlp)
+
+    def _use(self, library: str | None) -> None:
+        """Build IPOPT on ``library`` (None: the VM's NLP); the warm solver on first use."""
+        self.library = library
+        options = solver_options(self.settings.options(), library)
+        self.solver = ca.nlpsol("pacing", "ipopt", library or self.transcription.nlp, options)
+        self._warm: ca.Function | None = None  # built on the first warm start
+
+    def _pick_up(self) -> None:
+        """Solve from the background compile's library from now on, once it is stored."""
+        if self.pending is None or not self.pending.ready():
+            return
+        library, self.pending = self.pending.library(), None
+        if library is not None:
+            self._use(library)
 
     @property
     def intervals(self) -> dict[str, int]:
@@ -371,6 +393,7 @@ class PacingOptimizer:
         """
         problem = self.template if problem is None else _check_problem(problem, "solve")
         self.check_compatible(problem)
+        self._pick_up()
         statement = self.state(problem)
         pvec = statement.parameters
         lbx, ubx = self.transcription.bounds(statement)
