@@ -9,7 +9,8 @@ kept in the cache directory).
 
 - :func:`generate`: functions written as one C file by ``casadi.CodeGenerator``;
 - :func:`compile_library`: sources compiled into a shared library within a time limit
-  (one source in one gcc call, several compiled in parallel and then linked);
+  (one source in one gcc call, several compiled in parallel, each from the moment it is
+  written, and then linked);
 - :func:`compile_function` and :func:`compiled_or_vm`: one function generated, compiled and
   loaded (``casadi.external``), or, when that cannot be done, itself in CasADi's virtual
   machine, the first reason remembered for the process (:func:`jit_unavailable`,
@@ -32,7 +33,7 @@ import subprocess
 import tempfile
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 
 import casadi as ca
 
@@ -43,6 +44,7 @@ __all__ = [
     "compiled_or_vm",
     "compiler",
     "compiler_identity",
+    "cores",
     "generate",
     "jit_unavailable",
     "piece_commands",
@@ -51,6 +53,9 @@ __all__ = [
 
 COMPILER = "gcc"
 """The C compiler, looked up on PATH."""
+
+POLL_S = 0.02
+"""How often a compile looks whether its gcc processes have ended [s]."""
 
 _JIT_UNAVAILABLE: list[str] = []
 """Why this process compiles no function (no gcc, a failed compile), once it is known."""
@@ -101,49 +106,107 @@ def _run(command: Sequence[str], timeout_s: float, limit_s: float) -> None:
     _failure(done.returncode, done.stderr)
 
 
-def _run_all(commands: Sequence[Sequence[str]], deadline: float, limit_s: float) -> None:
-    """Run ``commands`` at once and wait for all until ``deadline``; the first failure raises.
+class _Gcc:
+    """One gcc process, its messages kept in a temporary file (a pipe could fill and stall it)."""
 
-    Processes still running when one fails, passes the deadline or is interrupted are killed.
+    def __init__(self, command: Sequence[str]):
+        self.said = tempfile.TemporaryFile()  # noqa: SIM115 (closed by stop(), or below)
+        try:
+            self.process = subprocess.Popen(
+                list(command), stdout=subprocess.DEVNULL, stderr=self.said
+            )
+        except BaseException:
+            self.said.close()
+            raise
+
+    def done(self) -> bool:
+        """Whether gcc has ended; raise if it failed (:func:`_failure`)."""
+        if self.process.poll() is None:
+            return False
+        self.said.seek(0)
+        _failure(self.process.returncode, self.said.read())
+        return True
+
+    def stop(self) -> None:
+        """Kill gcc if it still runs; close its messages."""
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+        self.said.close()
+
+
+def _wait(running: list[_Gcc], deadline: float, limit_s: float, *, until: int = 0) -> None:
+    """Wait until at most ``until`` of ``running`` run, removing those done; raise on failure.
+
+    RuntimeError ``"gcc took longer than limit_s s"`` past ``deadline``.
     """
-    running = [
-        subprocess.Popen(list(c), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        for c in commands
-    ]
+    while len(running) > until:
+        finished = [gcc for gcc in running if gcc.done()]
+        for gcc in finished:
+            running.remove(gcc)
+            gcc.stop()
+        if finished:
+            continue
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"gcc took longer than {limit_s:g} s")
+        time.sleep(POLL_S)
+
+
+def _run_all(
+    commands: Iterable[Sequence[str]], deadline: float, limit_s: float, jobs: int | None = None
+) -> None:
+    """Run ``commands``, ``jobs`` at a time (default all), and wait for all until ``deadline``.
+
+    The next command is taken from ``commands`` (a generator may make it) when a place is
+    free. The first failure raises; processes still running when one fails, passes the
+    deadline or is interrupted are killed.
+    """
+    running: list[_Gcc] = []
     try:
-        for process in running:
-            try:
-                _, said = process.communicate(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                raise RuntimeError(f"gcc took longer than {limit_s:g} s") from None
-            _failure(process.returncode, said)
+        for command in commands:
+            if jobs is not None:
+                _wait(running, deadline, limit_s, until=jobs - 1)
+            running.append(_Gcc(command))
+        _wait(running, deadline, limit_s)
     finally:
-        for process in running:
-            if process.poll() is None:
-                process.kill()
-                process.wait()
-            if process.stderr is not None:
-                process.stderr.close()
+        for gcc in running:
+            gcc.stop()
+
+
+def cores() -> int:
+    """The cores this process may run on: how many gcc processes compile at once."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+PieceFlags = Sequence[Sequence[str]] | Callable[[str], Sequence[str]]
+"""gcc's flags for each source: one set per source, or a function of the source's path."""
 
 
 def compile_library(
-    sources: Sequence[str],
+    sources: Iterable[str],
     library: str,
     *,
     flags: Sequence[str],
     timeout_s: float,
     gcc: str = COMPILER,
-    source_flags: Sequence[Sequence[str]] | None = None,
+    source_flags: PieceFlags | None = None,
 ) -> str:
     """Compile C ``sources`` into the shared library ``library`` with gcc; its path.
 
-    One source is compiled and linked in one gcc call; several are compiled to objects in
-    parallel (beside their sources), then linked, all within ``timeout_s`` together.
+    A list of one source is compiled and linked in one gcc call; otherwise each source is
+    compiled to its object (beside it) in parallel, as many at once as there are cores
+    (:func:`cores`: more would share them, and the longest piece would finish later), each
+    as soon as ``sources`` yields it and a core is free, then they are linked, all within
+    ``timeout_s`` together. So a generator that writes each source (:func:`generate`) when
+    asked for it writes the next while gcc compiles the ones before; give the longest first.
 
     Parameters
     ----------
-    sources : sequence of str
-        Paths of the C files (:func:`generate`).
+    sources : iterable of str
+        Paths of the C files (:func:`generate`), or a generator of them.
     library : str
         Path of the library to make.
     flags : sequence of str
@@ -152,27 +215,42 @@ def compile_library(
         Longest the whole compile may take [s].
     gcc : str
         The compiler to run (a path, or a name on PATH).
-    source_flags : sequence of sequences of str, optional
-        gcc's flags for each source, in place of ``flags`` (:func:`piece_commands`).
+    source_flags : sequence of sequences of str, or callable, optional
+        gcc's flags for each source, in place of ``flags`` (:func:`piece_commands`): one set
+        per source, in order, or a function of the source's path.
 
     Raises
     ------
     RuntimeError
         If gcc fails or takes longer than ``timeout_s``.
     KeyboardInterrupt
-        If the compile is interrupted.
+        If the compile is interrupted (the gcc processes started are stopped).
     """
-    each = [flags] * len(sources) if source_flags is None else source_flags
-    if len(sources) == 1:
-        command = [gcc, *each[0], "-fPIC", "-shared", sources[0], "-o", library]
-        _run(command, timeout_s, timeout_s)
-        return library
-    objects = [os.path.splitext(s)[0] + ".o" for s in sources]
-    commands = piece_commands(gcc, sources, objects, each)
     deadline = time.monotonic() + timeout_s
-    _run_all(commands, deadline, timeout_s)
+    if isinstance(sources, Sequence) and len(sources) == 1:
+        command = [gcc, *_flags(source_flags, flags, 0, sources[0]), "-fPIC", "-shared"]
+        _run([*command, sources[0], "-o", library], timeout_s, timeout_s)
+        return library
+    objects: list[str] = []
+
+    def commands() -> Iterator[list[str]]:  # each source written when a core is free
+        for index, source in enumerate(sources):
+            objects.append(os.path.splitext(source)[0] + ".o")
+            each = [_flags(source_flags, flags, index, source)]
+            yield from piece_commands(gcc, [source], objects[-1:], each)
+
+    _run_all(commands(), deadline, timeout_s, jobs=cores())
     _run_all([[gcc, "-shared", *objects, "-o", library]], deadline, timeout_s)
     return library
+
+
+def _flags(
+    source_flags: PieceFlags | None, flags: Sequence[str], index: int, source: str
+) -> Sequence[str]:
+    """The gcc flags of the ``index``-th source ``source`` (:func:`compile_library`)."""
+    if source_flags is None:
+        return flags
+    return source_flags(source) if callable(source_flags) else source_flags[index]
 
 
 def piece_commands(

@@ -41,7 +41,7 @@ import shutil
 import sys
 import tempfile
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any, Literal
 
 import casadi as ca
@@ -117,6 +117,8 @@ _MARKER = "pacing_nlp_"
 _HESSIAN = "nlp_hess_l"
 _JACOBIAN = "nlp_jac_g"
 _HESSIAN_SOURCE = "pacing_part_hessian.c"
+_JACOBIAN_SOURCE = "pacing_part_jacobian.c"
+_REST_SOURCE = "pacing_part_rest.c"
 _UNAVAILABLE: list[str] = []
 """Why this process compiles no NLP (no gcc, a failed compile), once it is known."""
 CHECKSUM_SUFFIX = _cache_files.CHECKSUM_SUFFIX
@@ -258,24 +260,38 @@ def _sources(
     derivative_nlp`: the same values and derivatives in x, from far smaller code), the rest,
     with ``lam_p``'s gradient, from ``nlp`` itself.
     """
+    written = {os.path.basename(s): s for s in _pieces(nlp, key, directory, derivatives)}
+    return [written[name] for name in (_HESSIAN_SOURCE, _JACOBIAN_SOURCE, _REST_SOURCE)]
+
+
+def _pieces(
+    nlp: dict[str, ca.MX], key: str, directory: str, derivatives: dict[str, ca.MX] | None = None
+) -> Iterator[str]:
+    """The pieces of :func:`_sources`, each written when asked for: the Jacobian first.
+
+    So that gcc starts on a piece while the next is generated (:func:`pacing._gcc.
+    compile_library`), the longest compile first: the Jacobian's (``-O1``; the team
+    pursuit's took 12 s of CPU, the Hessian's at ``-O0`` 5 s).
+    """
     solver = ca.nlpsol("pacing_codegen", "ipopt", nlp, {"expand": False})
     told = solver if derivatives is None else ca.nlpsol("pacing_told", "ipopt", derivatives)
+    yield _gcc.generate(_JACOBIAN_SOURCE, [told.get_function(_JACOBIAN)], directory)
+    yield _gcc.generate(_HESSIAN_SOURCE, [told.get_function(_HESSIAN)], directory)
     names = [n for n in solver.get_function() if n not in (_HESSIAN, _JACOBIAN)]
     rest = [solver.oracle(), *(solver.get_function(n) for n in names)]
-    return [
-        _gcc.generate(_HESSIAN_SOURCE, [told.get_function(_HESSIAN)], directory),
-        _gcc.generate("pacing_part_jacobian.c", [told.get_function(_JACOBIAN)], directory),
-        _gcc.generate("pacing_part_rest.c", [*rest, ca.Function(_marker(key), [], [])], directory),
-    ]
+    yield _gcc.generate(_REST_SOURCE, [*rest, ca.Function(_marker(key), [], [])], directory)
 
 
-def _compile(compiler: str, sources: Sequence[str], library: str) -> None:
+def _compile(compiler: str, sources: Iterable[str], library: str) -> None:
     """Compile ``sources`` in parallel to objects, then link them into ``library``.
 
-    Raises RuntimeError naming gcc's last line when it fails or passes
+    ``sources``: a list, or a generator (:func:`_pieces`) whose pieces gcc compiles as they
+    are written. Raises RuntimeError naming gcc's last line when it fails or passes
     :data:`COMPILE_TIMEOUT_S`; KeyboardInterrupt when Ctrl-C stops it (:mod:`pacing._gcc`).
     """
-    each = [HESSIAN_FLAGS if _is_hessian(s) else COMPILER_FLAGS for s in sources]
+    each: _gcc.PieceFlags = _piece_flags
+    if isinstance(sources, Sequence):
+        each = [_piece_flags(s) for s in sources]
     _gcc.compile_library(
         sources,
         library,
@@ -284,6 +300,11 @@ def _compile(compiler: str, sources: Sequence[str], library: str) -> None:
         gcc=compiler,
         source_flags=each,
     )
+
+
+def _piece_flags(source: str) -> tuple[str, ...]:
+    """The gcc flags of the piece ``source``: :data:`HESSIAN_FLAGS` for the Hessian's."""
+    return HESSIAN_FLAGS if _is_hessian(source) else COMPILER_FLAGS
 
 
 def _is_hessian(source: str) -> bool:
@@ -327,7 +348,7 @@ def build_library(
         directory = tempfile.mkdtemp(prefix=".build-", dir=os.path.dirname(final))
         try:
             library = os.path.join(directory, os.path.basename(final))
-            _compile(compiler, _sources(nlp, key, directory, derivatives), library)
+            _compile(compiler, _pieces(nlp, key, directory, derivatives), library)
             if not _loads(library, key):
                 raise RuntimeError(f"the compiled library {library} does not load")
             _store(library, final)
