@@ -47,7 +47,7 @@ def _instrument():
     def timed_compile(*args, **kwargs):
         cpu = _cpu_children()
         seconds, path = once(lambda: compile_library(*args, **kwargs))
-        row("gcc, the pieces in parallel, then the link", f"{seconds:.1f} s wall, "
+        row("generating and gcc, the pieces in parallel, then the link", f"{seconds:.1f} s wall, "
             f"{_cpu_children() - cpu:.1f} s CPU")  # fmt: skip
         return path
 

@@ -10,7 +10,7 @@ import shutil
 import numpy as np
 import pytest
 
-from pacing.optimal import nlp_background, nlp_cache
+from pacing.optimal import background, nlp_cache
 from pacing.optimal.optimizer import Collocation, IpoptSettings, PacingOptimizer
 from pacing.problem import Event, Problem
 
@@ -35,17 +35,17 @@ def vm_finish():
     return _optimizer("no").solve().timed_s
 
 
-def _sizes(monkeypatch, *, at_once, background):
+def _sizes(monkeypatch, *, at_once, aside):
     monkeypatch.setattr(nlp_cache, "AUTO_COMPILE_VARIABLES", at_once)
-    monkeypatch.setattr(nlp_background, "BACKGROUND_COMPILE_VARIABLES", background)
+    monkeypatch.setattr(background, "BACKGROUND_COMPILE_VARIABLES", aside)
 
 
 def test_the_default_thresholds_keep_the_4_km_in_the_vm_and_compile_the_hour():
     variables = _optimizer("no").transcription.nlp["x"].numel()
-    assert variables < nlp_background.BACKGROUND_COMPILE_VARIABLES
+    assert variables < background.BACKGROUND_COMPILE_VARIABLES
     # the 4 km has 3,127 variables (VM solve about 1 s), the hour about 44,000 (45-53 s)
-    assert nlp_background.BACKGROUND_COMPILE_VARIABLES > 3127
-    assert nlp_background.BACKGROUND_COMPILE_VARIABLES < nlp_cache.AUTO_COMPILE_VARIABLES
+    assert background.BACKGROUND_COMPILE_VARIABLES > 3127
+    assert background.BACKGROUND_COMPILE_VARIABLES < nlp_cache.AUTO_COMPILE_VARIABLES
     assert nlp_cache.AUTO_COMPILE_VARIABLES < 44_000
 
 
@@ -59,7 +59,7 @@ def test_a_small_nlp_stays_in_the_vm_on_a_miss(monkeypatch):
 
 @NEEDS_GCC
 def test_a_large_nlp_compiles_at_once_to_the_same_answer(monkeypatch, vm_finish):
-    _sizes(monkeypatch, at_once=1, background=1)
+    _sizes(monkeypatch, at_once=1, aside=1)
     optimizer = _optimizer("auto")
     assert optimizer.library is not None and optimizer.pending is None
     ride = optimizer.solve()
@@ -68,16 +68,16 @@ def test_a_large_nlp_compiles_at_once_to_the_same_answer(monkeypatch, vm_finish)
 
 
 def test_no_never_compiles_whatever_the_size(monkeypatch):
-    _sizes(monkeypatch, at_once=1, background=1)
+    _sizes(monkeypatch, at_once=1, aside=1)
     monkeypatch.setattr(nlp_cache, "build_library", lambda *a, **k: pytest.fail("compiled"))
-    monkeypatch.setattr(nlp_background, "start", lambda *a, **k: pytest.fail("compiled"))
+    monkeypatch.setattr(background, "start", lambda *a, **k: pytest.fail("compiled"))
     optimizer = _optimizer("no")
     assert optimizer.library is None and optimizer.pending is None
 
 
 @NEEDS_GCC
 def test_a_failed_gcc_falls_back_to_the_vm_with_the_same_answer(monkeypatch, vm_finish):
-    _sizes(monkeypatch, at_once=1, background=1)
+    _sizes(monkeypatch, at_once=1, aside=1)
     monkeypatch.setattr(nlp_cache, "COMPILER_FLAGS", ("-fno-such-option-at-all",))
     with pytest.warns(RuntimeWarning, match=r"compiling the NLP failed \(gcc exited"):
         optimizer = _optimizer("auto")
@@ -89,7 +89,7 @@ def test_a_failed_gcc_falls_back_to_the_vm_with_the_same_answer(monkeypatch, vm_
 
 @NEEDS_GCC
 def test_a_middle_nlp_compiles_in_the_background_for_the_next_solve(monkeypatch, vm_finish):
-    _sizes(monkeypatch, at_once=NEVER, background=1)
+    _sizes(monkeypatch, at_once=NEVER, aside=1)
     optimizer = _optimizer("auto")
     assert optimizer.library is None and optimizer.pending is not None
     first = optimizer.solve(warm_start=False)  # the VM, unless gcc was done already
@@ -105,7 +105,7 @@ def test_a_middle_nlp_compiles_in_the_background_for_the_next_solve(monkeypatch,
 
 @NEEDS_GCC
 def test_a_failed_background_compile_keeps_the_vm_and_says_so(monkeypatch, vm_finish):
-    _sizes(monkeypatch, at_once=NEVER, background=1)
+    _sizes(monkeypatch, at_once=NEVER, aside=1)
     monkeypatch.setattr(nlp_cache, "COMPILER_FLAGS", ("-fno-such-option-at-all",))
     optimizer = _optimizer("auto")
     assert optimizer.pending is not None and optimizer.pending.wait(600)
@@ -120,10 +120,10 @@ def test_a_failed_background_compile_keeps_the_vm_and_says_so(monkeypatch, vm_fi
 
 @NEEDS_GCC
 def test_no_background_compile_while_another_process_builds_it(monkeypatch):
-    _sizes(monkeypatch, at_once=NEVER, background=1)
+    _sizes(monkeypatch, at_once=NEVER, aside=1)
     nlp = _optimizer("no").transcription.nlp
     lock = nlp_cache._lock_path(nlp_cache.nlp_key(nlp))
     nlp_cache._cache_files.private_directory(nlp_cache.cache_directory())
     os.mkdir(lock)
-    assert nlp_background.start(nlp) is None
+    assert background.start(nlp) is None
     assert [e.path for e in nlp_cache.cache_entries()] == [lock]  # no build begun

@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from pacing._arguments import check_type
-from pacing.optimal import nlp_background
+from pacing.optimal import background
 from pacing.optimal.collocation import Collocation, check_integer, check_number
 from pacing.optimal.events import statement_for
 from pacing.optimal.nlp_cache import CompileMode, check_compile_mode, library_for, solver_options
@@ -288,18 +288,14 @@ class PacingOptimizer:
             derivatives=self.transcription.derivative_nlp,
         )
         """The compiled library the NLP is evaluated with, or None (CasADi's VM)."""
-        self.pending = self._background(nlp)
-        """A compile under way while the VM solves (:mod:`pacing.optimal.nlp_background`)."""
+        self.pending: background.PendingLibrary | None = None
+        """A compile under way while the VM solves (:mod:`pacing.optimal.background`)."""
+        if self.library is None and self.settings.compile == "auto" and not self.AUTO_COMPILES:
+            self.pending = background.start(nlp, self.transcription.derivative_nlp)
         self._use(self.library)
         self.lbg, self.ubg = self.transcription.lbg, self.transcription.ubg
         self._previous: dict[str, np.ndarray] | None = None
         self.build_s = time.perf_counter() - t0
-
-    def _background(self, nlp: dict[str, ca.MX]) -> nlp_background.PendingLibrary | None:
-        """The NLP compiled in the background on an ``"auto"`` miss where that pays."""
-        if self.library is not None or self.settings.compile != "auto" or self.AUTO_COMPILES:
-            return None
-        return nlp_background.start(nlp, self.transcription.derivative_nlp)
 
     def _use(self, library: str | None) -> None:
         """Build IPOPT on ``library`` (None: the VM's NLP); the warm solver on first use."""
