@@ -26,7 +26,10 @@ DEGREES = (1, 9)
 """Range of ``--degree``: :class:`pacing.optimal.collocation.Collocation`'s ``degree``."""
 ITERATIONS = (1, 100000)
 """Range of ``--max-iterations``: :class:`pacing.optimal.optimizer.IpoptSettings`'s limit."""
-AUTO_HELP = "auto (default): if it is cached, else the VM (a team pursuit: compiled on a miss)"
+AUTO_HELP = (
+    "auto (default): if it is cached, else the VM for a short event, compiled on a miss for "
+    "a long one (at once, or beside a middle one's first solve) and a team pursuit"
+)
 
 
 def run(args) -> int:

@@ -33,10 +33,12 @@ __all__ = ["BACKGROUND_COMPILE_VARIABLES", "PendingLibrary", "start"]
 
 BACKGROUND_COMPILE_VARIABLES = 8_000
 """Variables from which ``"auto"`` compiles an NLP in the background on a cache miss (below
-:data:`pacing.optimal.nlp_cache.AUTO_COMPILE_VARIABLES`, where it compiles at once): the
-VM's solve then takes about as long as the compile (benchmarks/README.md, "Compile what
-pays"), so the compile costs the first run little and every later one is several times
-faster."""
+:data:`pacing.optimal.nlp_cache.AUTO_COMPILE_VARIABLES`, where it compiles at once). Measured
+on 2 cores (benchmarks/README.md, "Compile what pays"): the 20 km (12,187 variables) solves
+in the VM in 5.1 s of CPU (24 iterations) against 1.4 s of generation, 7.6 s of gcc and 2.1 s
+compiled; in the background gcc was done before the VM's solve (no wait at the end), and the
+next solve took 1.9 s of CPU. The 10 km (6,217) stays in the VM: 6.1 s of CPU against 6.3 s
+of gcc alone."""
 
 
 class PendingLibrary:

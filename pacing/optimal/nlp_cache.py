@@ -83,11 +83,14 @@ where it pays (an NLP of :data:`AUTO_COMPILE_VARIABLES` or more, or one that ask
 AUTO_COMPILE_VARIABLES = 20_000
 """Variables from which ``"auto"`` compiles a single rider's NLP on a cache miss, at once.
 
-The VM's solve grows with the NLP's size (about 13 microseconds per variable and iteration),
-the compile hardly does (gcc spends its time on the interval functions' code, one per
-piece); measured on 2 cores (benchmarks/README.md, "Compile what pays"): the 4 km (3,127
-variables) solves in the VM in about 1 s against a compile of 5-7 s, the hour (about 44,000)
-in 45-53 s against 14.5 s of compile and 13.2 s compiled."""
+The VM's solve grows with the NLP's size and iterations (about 16 microseconds of CPU per
+variable and iteration, the compiled solve 5-7), the compile far less (gcc on the interval
+functions' code: 6-8 s of CPU from the 4 km to the 20 km, 14 s for the hour, with 0.5-3.6 s
+of generation). Measured on 2 cores (benchmarks/README.md, "Compile what pays"): the 4 km
+(3,127 variables) solves in the VM in 1.8 s of CPU against 5.9 + 0.5 compiled; the default
+rider's hour (33,721) in 18.8 s against 14.2 + 3.6 + 6.5 at 33 iterations, and the built-in
+hour needs 101-141 iterations (164 s in the VM under load), where the compile pays 2-3
+times over."""
 
 CACHE_ENV = _cache_files.CACHE_ENV
 """Environment variable naming the cache directory (overrides the platform's place)."""

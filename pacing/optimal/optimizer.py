@@ -99,9 +99,10 @@ class IpoptSettings:
         MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
-        (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one and
-        otherwise the VM (one rider's NLP is never compiled then, so that a first solve
-        stays quick; a team's is, :attr:`PacingOptimizer.AUTO_COMPILES`); ``"yes"`` compiles on
+        (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one,
+        else compiles a large NLP at once and a middle one beside its first VM solve (for the
+        solves after it, :mod:`pacing.optimal.background`), a small one never (a first solve
+        stays quick), a team's always (:attr:`PacingOptimizer.AUTO_COMPILES`); ``"yes"`` compiles on
         a miss (about 7 s for the default NLP, once per structure; the VM with one warning
         if there is no gcc or the compile fails); ``"no"`` always the VM.
     """
@@ -221,8 +222,8 @@ class PacingOptimizer:
     """
 
     AUTO_COMPILES = False
-    """Whether ``IpoptSettings(compile="auto")`` compiles on a cache miss: not for one rider,
-    whose NLP solves in the VM in less time than its compile takes."""
+    """Whether ``IpoptSettings(compile="auto")`` compiles every cache miss: not for one rider,
+    whose NLP is compiled by its size (:func:`pacing.optimal.nlp_cache.compiles_at_once`)."""
 
     def __init__(
         self,
