@@ -127,3 +127,17 @@ def test_no_background_compile_while_another_process_builds_it(monkeypatch):
     os.mkdir(lock)
     assert background.start(nlp) is None
     assert [e.path for e in nlp_cache.cache_entries()] == [lock]  # no build begun
+
+
+@NEEDS_GCC
+def test_a_background_compile_that_cannot_be_generated_keeps_the_vm(monkeypatch, vm_finish):
+    _sizes(monkeypatch, at_once=NEVER, aside=1)
+
+    def fails(*args):
+        raise RuntimeError("no code for this graph")
+
+    monkeypatch.setattr(nlp_cache, "_sources", fails)
+    with pytest.warns(RuntimeWarning, match=r"in the background failed \(no code"):
+        optimizer = _optimizer("auto")
+    assert optimizer.pending is None and optimizer.solve().timed_s == vm_finish
+    assert nlp_cache.cache_entries() == []  # its build directory removed

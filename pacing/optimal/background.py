@@ -56,7 +56,7 @@ class PendingLibrary:
         self._thread.start()
 
     def _build(self, directory: str, sources: list[str], compiler: str) -> None:
-        """Gcc on ``sources``, the library stored under the entry's lock; no CasADi here."""
+        """Compile ``sources``, store the library under the entry's lock; no CasADi here."""
         try:
             final = nlp_cache._entry_path(self.key)
             with nlp_cache._exclusive(nlp_cache._lock_path(self.key)):
@@ -87,16 +87,23 @@ class PendingLibrary:
         if not self.ready():
             return None
         if self.error is not None:
-            if isinstance(self.error, Exception) and not nlp_cache._UNAVAILABLE:
-                nlp_cache._UNAVAILABLE.append(str(self.error))
-                warnings.warn(
-                    f"compiling the NLP in the background failed ({self.error}); this process "
-                    "solves in CasADi's virtual machine (the same optimum, slower)",
-                    RuntimeWarning,
-                    stacklevel=3,
-                )
+            if isinstance(self.error, Exception):
+                _remember(self.error, stacklevel=4)
             return None
         return nlp_cache.cached_library(self.key)
+
+
+def _remember(exc: Exception, *, stacklevel: int) -> None:
+    """Warn once that the background compile failed; no later compile in this process."""
+    if nlp_cache._UNAVAILABLE:
+        return
+    nlp_cache._UNAVAILABLE.append(str(exc))
+    warnings.warn(
+        f"compiling the NLP in the background failed ({exc}); this process solves in "
+        "CasADi's virtual machine (the same optimum, slower)",
+        RuntimeWarning,
+        stacklevel=stacklevel,
+    )
 
 
 def start(
@@ -125,7 +132,10 @@ def start(
         return None
     try:
         sources = nlp_cache._sources(nlp, key, directory, derivatives)
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(directory, ignore_errors=True)
-        raise
+        if not isinstance(exc, (RuntimeError, OSError)):
+            raise
+        _remember(exc, stacklevel=4)  # CasADi could not generate it: the VM, told once
+        return None
     return PendingLibrary(key, directory, sources, compiler)
