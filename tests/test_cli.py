@@ -262,10 +262,10 @@ def test_a_solve_error_after_an_interrupt_is_interrupted(capsys, monkeypatch):
 
 
 def test_the_optimisers_interrupt_handler_chains_to_the_commands():
-    # pacing.optimal.optimizer installs its own SIGINT handler around IPOPT: a Ctrl-C there is
+    # pacing.optimal.interruptible installs its own SIGINT handler around IPOPT: a Ctrl-C there is
     # recorded by the command too, and a RuntimeError CasADi made of it is an interrupt.
     from pacing.cli._boundary import record_interrupts
-    from pacing.optimal.optimizer import _run
+    from pacing.optimal.interruptible import run_solver as _run
 
     class Solver:
         def __call__(self, **args):

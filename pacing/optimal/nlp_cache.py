@@ -41,7 +41,7 @@ import shutil
 import sys
 import tempfile
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any, Literal
 
 import casadi as ca
@@ -50,6 +50,7 @@ from pacing import _cache_files, _cache_lock, _gcc
 from pacing._cache_files import CacheEntry
 
 __all__ = [
+    "AUTO_COMPILE_VARIABLES",
     "CACHE_ENV",
     "CHECKSUM_SUFFIX",
     "COMPILER_FLAGS",
@@ -67,15 +68,29 @@ __all__ = [
     "check_compile_mode",
     "clear_cache",
     "compile_unavailable",
+    "compiles_at_once",
     "library_for",
     "nlp_key",
 ]
 
 CompileMode = Literal["auto", "yes", "no"]
 COMPILE_MODES: tuple[str, ...] = ("auto", "yes", "no")
-"""``"auto"``: a compiled library from the cache if there is one, else the VM (a compile
-only for an NLP that asks, :func:`library_for`'s ``auto_compiles``); ``"yes"``: compile on a
-cache miss (seconds, once per NLP structure); ``"no"``: always CasADi's virtual machine."""
+"""``"auto"``: a compiled library from the cache if there is one, else a compile on a miss
+where it pays (an NLP of :data:`AUTO_COMPILE_VARIABLES` or more, or one that asks:
+:func:`library_for`'s ``auto_compiles``), else the VM; ``"yes"``: compile on a cache miss
+(seconds, once per NLP structure); ``"no"``: always CasADi's virtual machine."""
+
+AUTO_COMPILE_VARIABLES = 20_000
+"""Variables from which ``"auto"`` compiles a single rider's NLP on a cache miss, at once.
+
+The VM's solve grows with the NLP's size and iterations (about 16 microseconds of CPU per
+variable and iteration, the compiled solve 5-7), the compile far less (gcc on the interval
+functions' code: 6-8 s of CPU from the 4 km to the 20 km, 14 s for the hour, with 0.5-3.6 s
+of generation). Measured on 2 cores (benchmarks/README.md, "Compile what pays"): the 4 km
+(3,127 variables) solves in the VM in 1.8 s of CPU against 5.9 + 0.5 compiled; the default
+rider's hour (33,721) in 18.8 s against 14.2 + 3.6 + 6.5 at 33 iterations, and the built-in
+hour needs 101-141 iterations (164 s in the VM under load), where the compile pays 2-3
+times over."""
 
 CACHE_ENV = _cache_files.CACHE_ENV
 """Environment variable naming the cache directory (overrides the platform's place)."""
@@ -105,6 +120,8 @@ _MARKER = "pacing_nlp_"
 _HESSIAN = "nlp_hess_l"
 _JACOBIAN = "nlp_jac_g"
 _HESSIAN_SOURCE = "pacing_part_hessian.c"
+_JACOBIAN_SOURCE = "pacing_part_jacobian.c"
+_REST_SOURCE = "pacing_part_rest.c"
 _UNAVAILABLE: list[str] = []
 """Why this process compiles no NLP (no gcc, a failed compile), once it is known."""
 CHECKSUM_SUFFIX = _cache_files.CHECKSUM_SUFFIX
@@ -163,6 +180,11 @@ def nlp_key(nlp: dict[str, ca.MX]) -> str:
         digest.update(b"\0" + part.encode())
     digest.update(b"\0" + FORMAT.encode())
     return digest.hexdigest()
+
+
+def compiles_at_once(nlp: dict[str, ca.MX]) -> bool:
+    """Whether ``"auto"`` compiles ``nlp`` on a miss: :data:`AUTO_COMPILE_VARIABLES` or more."""
+    return int(nlp["x"].numel()) >= AUTO_COMPILE_VARIABLES
 
 
 def _entry_path(key: str) -> str:
@@ -241,24 +263,38 @@ def _sources(
     derivative_nlp`: the same values and derivatives in x, from far smaller code), the rest,
     with ``lam_p``'s gradient, from ``nlp`` itself.
     """
+    written = {os.path.basename(s): s for s in _pieces(nlp, key, directory, derivatives)}
+    return [written[name] for name in (_HESSIAN_SOURCE, _JACOBIAN_SOURCE, _REST_SOURCE)]
+
+
+def _pieces(
+    nlp: dict[str, ca.MX], key: str, directory: str, derivatives: dict[str, ca.MX] | None = None
+) -> Iterator[str]:
+    """The pieces of :func:`_sources`, each written when asked for: the Jacobian first.
+
+    So that gcc starts on a piece while the next is generated (:func:`pacing._gcc.
+    compile_library`), the longest compile first: the Jacobian's (``-O1``; the team
+    pursuit's took 12 s of CPU, the Hessian's at ``-O0`` 5 s).
+    """
     solver = ca.nlpsol("pacing_codegen", "ipopt", nlp, {"expand": False})
     told = solver if derivatives is None else ca.nlpsol("pacing_told", "ipopt", derivatives)
+    yield _gcc.generate(_JACOBIAN_SOURCE, [told.get_function(_JACOBIAN)], directory)
+    yield _gcc.generate(_HESSIAN_SOURCE, [told.get_function(_HESSIAN)], directory)
     names = [n for n in solver.get_function() if n not in (_HESSIAN, _JACOBIAN)]
     rest = [solver.oracle(), *(solver.get_function(n) for n in names)]
-    return [
-        _gcc.generate(_HESSIAN_SOURCE, [told.get_function(_HESSIAN)], directory),
-        _gcc.generate("pacing_part_jacobian.c", [told.get_function(_JACOBIAN)], directory),
-        _gcc.generate("pacing_part_rest.c", [*rest, ca.Function(_marker(key), [], [])], directory),
-    ]
+    yield _gcc.generate(_REST_SOURCE, [*rest, ca.Function(_marker(key), [], [])], directory)
 
 
-def _compile(compiler: str, sources: Sequence[str], library: str) -> None:
+def _compile(compiler: str, sources: Iterable[str], library: str) -> None:
     """Compile ``sources`` in parallel to objects, then link them into ``library``.
 
-    Raises RuntimeError naming gcc's last line when it fails or passes
+    ``sources``: a list, or a generator (:func:`_pieces`) whose pieces gcc compiles as they
+    are written. Raises RuntimeError naming gcc's last line when it fails or passes
     :data:`COMPILE_TIMEOUT_S`; KeyboardInterrupt when Ctrl-C stops it (:mod:`pacing._gcc`).
     """
-    each = [HESSIAN_FLAGS if _is_hessian(s) else COMPILER_FLAGS for s in sources]
+    each: _gcc.PieceFlags = _piece_flags
+    if isinstance(sources, Sequence):
+        each = [_piece_flags(s) for s in sources]
     _gcc.compile_library(
         sources,
         library,
@@ -267,6 +303,11 @@ def _compile(compiler: str, sources: Sequence[str], library: str) -> None:
         gcc=compiler,
         source_flags=each,
     )
+
+
+def _piece_flags(source: str) -> tuple[str, ...]:
+    """The gcc flags of the piece ``source``: :data:`HESSIAN_FLAGS` for the Hessian's."""
+    return HESSIAN_FLAGS if _is_hessian(source) else COMPILER_FLAGS
 
 
 def _is_hessian(source: str) -> bool:
@@ -310,7 +351,7 @@ def build_library(
         directory = tempfile.mkdtemp(prefix=".build-", dir=os.path.dirname(final))
         try:
             library = os.path.join(directory, os.path.basename(final))
-            _compile(compiler, _sources(nlp, key, directory, derivatives), library)
+            _compile(compiler, _pieces(nlp, key, directory, derivatives), library)
             if not _loads(library, key):
                 raise RuntimeError(f"the compiled library {library} does not load")
             _store(library, final)
@@ -357,7 +398,8 @@ def library_for(
 
     ``mode`` is one of :data:`COMPILE_MODES`. With ``"yes"``, or ``"auto"`` when
     ``auto_compiles`` (an NLP the VM takes a good part of its compile to build at every run,
-    the team pursuit's) and there is a compiler, a miss compiles (and stores); if that cannot
+    the team pursuit's) or the NLP is large (:func:`compiles_at_once`), and there is a
+    compiler, a miss compiles (and stores); if that cannot
     be done (no gcc, a compiler or loader error, an unwritable cache) the reason is remembered
     (:func:`compile_unavailable`), no later compile is tried in this process, and the NLP runs
     in the VM: the same optimum, slower.
@@ -373,7 +415,7 @@ def library_for(
     compiler = _compiler()
     if mode == "no" or (compiler is None and mode == "auto"):
         return None
-    compiles = mode == "yes" or auto_compiles
+    compiles = mode == "yes" or auto_compiles or compiles_at_once(nlp)
     key, found, problem, ours = None, None, None, True
     try:
         key = nlp_key(nlp)

@@ -11,11 +11,7 @@ knows which event it solves. The result is an :class:`OptimalPacing`, a
 
 from __future__ import annotations
 
-import signal
-import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -23,9 +19,10 @@ import casadi as ca
 import numpy as np
 
 from pacing._arguments import check_type
-from pacing.optimal import warm
+from pacing.optimal import background, warm
 from pacing.optimal.collocation import Collocation, check_integer, check_number
 from pacing.optimal.events import statement_for
+from pacing.optimal.interruptible import run_solver
 from pacing.optimal.nlp_cache import CompileMode, check_compile_mode, library_for, solver_options
 from pacing.optimal.ocp import W_SCALE, OptimalControlProblem, StatementBuilder
 from pacing.optimal.optimum import (
@@ -99,9 +96,10 @@ class IpoptSettings:
         MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
-        (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one and
-        otherwise the VM (one rider's NLP is never compiled then, so that a first solve
-        stays quick; a team's is, :attr:`PacingOptimizer.AUTO_COMPILES`); ``"yes"`` compiles on
+        (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one,
+        else compiles a large NLP at once and a middle one beside its first VM solve (for the
+        solves after it, :mod:`pacing.optimal.background`), a small one never (a first solve
+        stays quick), a team's always (:attr:`PacingOptimizer.AUTO_COMPILES`); ``"yes"`` compiles on
         a miss (about 7 s for the default NLP, once per structure; the VM with one warning
         if there is no gcc or the compile fails); ``"no"`` always the VM.
     """
@@ -157,53 +155,6 @@ def _check_type(value: object, kind: type, name: str, where: str) -> None:
     check_type(where, name, value, kind, expected, optional=True)
 
 
-@contextmanager
-def _interrupts() -> Iterator[list[int]]:
-    """Record a Ctrl-C (SIGINT) during a solve, and still let CasADi stop for it.
-
-    CasADi turns the KeyboardInterrupt it sees into an IPOPT status
-    (:data:`INTERRUPTED`), so the caller could not tell it from a failed solve. In the main
-    thread, while the block runs, SIGINT is recorded in the yielded list, passed on to the
-    previous handler if it is a Python function, and raised as KeyboardInterrupt (which makes
-    CasADi stop iterating); the previous handler is restored afterwards. Elsewhere (signals
-    reach the main thread only) nothing changes.
-    """
-    received: list[int] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield received
-        return
-    previous = signal.getsignal(signal.SIGINT)
-    if previous in (signal.SIG_IGN, None):
-        yield received
-        return
-
-    def record(signum, frame):
-        received.append(signum)
-        if callable(previous):  # chain: the command's own record of Ctrl-C (or Python's)
-            previous(signum, frame)
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGINT, record)
-    try:
-        yield received
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _run(solver: ca.Function, args: dict[str, Any]) -> dict[str, Any]:
-    """Call ``solver``; raise KeyboardInterrupt if Ctrl-C stopped it."""
-    with _interrupts() as received:
-        try:
-            sol = solver(**args)
-        except RuntimeError:  # CasADi wraps a KeyboardInterrupt it met in a Function call
-            if not received:
-                raise
-    if received:
-        status = str(solver.stats().get("return_status", "unknown"))
-        raise KeyboardInterrupt(f"optimisation interrupted ({status})")
-    return sol
-
-
 # --------------------------------------------------------------------------------------------
 # The optimiser
 
@@ -221,8 +172,8 @@ class PacingOptimizer:
     """
 
     AUTO_COMPILES = False
-    """Whether ``IpoptSettings(compile="auto")`` compiles on a cache miss: not for one rider,
-    whose NLP solves in the VM in less time than its compile takes."""
+    """Whether ``IpoptSettings(compile="auto")`` compiles every cache miss: not for one rider,
+    whose NLP is compiled by its size (:func:`pacing.optimal.nlp_cache.compiles_at_once`)."""
 
     def __init__(
         self,
@@ -288,12 +239,29 @@ class PacingOptimizer:
             derivatives=self.transcription.derivative_nlp,
         )
         """The compiled library the NLP is evaluated with, or None (CasADi's VM)."""
-        options = solver_options(self.settings.options(), self.library)
-        self.solver = ca.nlpsol("pacing", "ipopt", self.library or nlp, options)
-        self._warm: ca.Function | None = None  # built on the first warm start
+        self.pending: background.PendingLibrary | None = None
+        """A compile under way while the VM solves (:mod:`pacing.optimal.background`)."""
+        if self.library is None and self.settings.compile == "auto" and not self.AUTO_COMPILES:
+            self.pending = background.start(nlp, self.transcription.derivative_nlp)
+        self._use(self.library)
         self.lbg, self.ubg = self.transcription.lbg, self.transcription.ubg
         self._previous: dict[str, np.ndarray] | None = None
         self.build_s = time.perf_counter() - t0
+
+    def _use(self, library: str | None) -> None:
+        """Build IPOPT on ``library`` (None: the VM's NLP); the warm solver on first use."""
+        self.library = library
+        options = solver_options(self.settings.options(), library)
+        self.solver = ca.nlpsol("pacing", "ipopt", library or self.transcription.nlp, options)
+        self._warm: ca.Function | None = None  # built on the first warm start
+
+    def _pick_up(self) -> None:
+        """Solve from the background compile's library from now on, once it is stored."""
+        if self.pending is None or not self.pending.ready():
+            return
+        library, self.pending = self.pending.library(), None
+        if library is not None:
+            self._use(library)
 
     @property
     def intervals(self) -> dict[str, int]:
@@ -372,13 +340,14 @@ class PacingOptimizer:
         """
         problem = self.template if problem is None else _check_problem(problem, "solve")
         self.check_compatible(problem)
+        self._pick_up()
         statement = self.state(problem)
         pvec = statement.parameters
         lbx, ubx = self.transcription.bounds(statement)
         args = {"p": pvec, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": self.ubg}
         t0 = time.perf_counter()
         solver, coarse_iterations = self._start(problem, statement, args, start, warm_start)
-        sol = _run(solver, args)
+        sol = run_solver(solver, args)
         solve_s = time.perf_counter() - t0
         stats = solver.stats()
         raw = {k: np.asarray(v).ravel() for k, v in sol.items()}
