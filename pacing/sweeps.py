@@ -21,14 +21,23 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Generator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pacing._pool import pool_map
+from pacing._pool import pool_feed
 from pacing.cluster import SCHEDULER_TIMEOUT_S, answered, results
 from pacing.frames import require_pandas
+from pacing.neighbours import (
+    HISTORY,
+    SOLUTION_KEYS,
+    coordinates,
+    lanes,
+    nearest_path,
+    predicted,
+)
 from pacing.problem import (
     Problem,
     check_problem,
@@ -78,6 +87,13 @@ COMPILE_PER_WORKER = 20
 the default problem (27 warm-started iterations at 6 ms instead of 19 ms): it pays after
 about 20 solves a worker (benchmarks/README.md, "Compiled NLP")."""
 
+WARM_MU_INIT = 1e-9
+"""IPOPT's barrier parameter at the start of a sweep's warm solve (:class:`IpoptSettings`
+``warm_mu_init``): its starts are predicted from solved neighbours, close enough to begin
+below the tolerance (6.9 iterations a scenario of a 10 x 10 CdA x CP grid against 13.2 from
+1e-6, the finishes within 0.4 microseconds; benchmarks/README.md, "Sweeps that
+warm-start")."""
+
 _OPTIMIZERS: list = []
 """Optimisers this process built, kept between chunks (and Dask tasks) for warm starts."""
 
@@ -93,7 +109,8 @@ def _optimizer_for(problem: Problem, compile_mode: CompileMode = "auto"):
         except ValueError:
             continue
         return optimizer
-    optimizer = PacingOptimizer(problem, solver=IpoptSettings(compile=compile_mode))
+    settings = IpoptSettings(compile=compile_mode, warm_mu_init=WARM_MU_INIT)
+    optimizer = PacingOptimizer(problem, solver=settings)
     _OPTIMIZERS.append(optimizer)
     return optimizer
 
@@ -144,24 +161,55 @@ def _solve_one(
     power: PowerProfile | None,
     row: dict,
     compile_mode: CompileMode = "auto",
-) -> None:
-    """Fill ``row`` with the outcome of one scenario; every failure is its status."""
+    start: Mapping[str, np.ndarray] | None = None,
+) -> dict[str, np.ndarray] | None:
+    """Fill ``row`` with the outcome of one scenario; every failure is its status.
+
+    ``start``: the primal-dual point the solve starts from (:func:`pacing.neighbours.predicted`);
+    without one, IPOPT's cold start. Returns the solution of a successful solve.
+    """
     from pacing.simulation import simulate
 
     problem = base
     for key, value in values.items():
         problem = with_value(problem, key, value)
     if power is None:
-        result = _optimizer_for(problem, compile_mode).solve(problem)
-        row.update(status=result.solver.status, iterations=result.solver.iterations)
-    else:
-        result = simulate(problem, power)
-        row["status"] = "finished" if result.finished else "not finished"
+        return _optimised(problem, row, compile_mode, start)
+    result = simulate(problem, power)
+    row["status"] = "finished" if result.finished else "not finished"
     row["success"] = bool(result.success and result.finished)
-    if result.finished:
+    if result.finished and result.finish_time_s is not None:
         row["finish_time_s"] = float(result.finish_time_s)
     if "splits_s" in row:
         row["splits_s"] = [float(split.time_s) for split in result.splits]
+    return None
+
+
+def _optimised(problem: Problem, row: dict, compile_mode: CompileMode, start) -> dict | None:
+    """Fill ``row`` with the optimum of ``problem``; its solution if the solve converged.
+
+    Without splits the ride is not built: the finish is the last knot's time
+    (:meth:`PacingOptimizer.solve_raw`, 57 of 146 ms of CPU a warm-started scenario saved).
+    """
+    from pacing.optimal.optimum import join_phases
+
+    optimizer = _optimizer_for(problem, compile_mode)
+    if start is not None:
+        optimizer.warm_from(start)
+    warm = start is not None
+    if "splits_s" in row:
+        result = optimizer.solve(problem, warm_start=warm)
+        stats, raw, finish = result.solver, result.raw, result.finish_time_s or math.nan
+        row["splits_s"] = [float(split.time_s) for split in result.splits]
+    else:
+        _, raw, stats = optimizer.solve_raw(problem, warm_start=warm)
+        nodes = join_phases(optimizer.transcription.nodes(raw["x"], raw["parameters"]), linked=True)
+        finish = float(nodes["time_s"][-1])
+        if not stats.success:
+            warnings.warn(f"optimisation failed ({stats.status})", RuntimeWarning, stacklevel=2)
+    row.update(status=stats.status, iterations=stats.iterations, success=stats.success)
+    row["finish_time_s"] = finish
+    return {k: raw[k] for k in SOLUTION_KEYS} if stats.success else None
 
 
 def solve_chunk(
@@ -173,61 +221,119 @@ def solve_chunk(
 ) -> list[dict[str, Any]]:
     """Rows of the scenarios ``(index, values)`` of a chunk, solved in order in this process.
 
-    What a worker runs: optimisers are kept in the process between calls, so each solve is
-    warm-started from the one before; ``compile_mode`` is their :class:`IpoptSettings`
-    ``compile``. A scenario the problem refuses (a value out of range)
-    or whose solve raises is a row with ``"invalid: ..."`` or ``"error: ..."`` as status.
+    What a worker runs: optimisers are kept in the process between calls, and each solve
+    after the first is warm-started (primal and dual) from the solutions of the chunk's
+    scenarios solved before it (:func:`pacing.neighbours.predicted`); ``compile_mode`` is
+    their :class:`IpoptSettings` ``compile``. A scenario the problem refuses (a value out of
+    range) or whose solve raises is a row with ``"invalid: ..."`` or ``"error: ..."`` as
+    status.
     """
-    import warnings
+    points = coordinates([values for _, values in chunk])
+    rows, _ = _solved_along(base, chunk, points, power, splits, compile_mode, [])
+    return rows
 
-    rows = []
-    for index, values in chunk:
+
+def _solved_along(base, chunk, points, power, splits, compile_mode, history):
+    """Rows of ``chunk``'s scenarios solved in order, and the ``(point, solution)`` solved."""
+    rows, solved, history = [], [], list(history)
+    for (index, values), point in zip(chunk, points, strict=True):
         row = _row(index, values, splits)
         t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                _solve_one(base, values, power, row, compile_mode)
+                start = predicted(point, history) if power is None else None
+                solution = _solve_one(base, values, power, row, compile_mode, start)
+            if solution is not None:
+                solved.append((point, solution))
+                history = [*history, (point, solution)][-HISTORY:]
         except (ValueError, TypeError) as exc:
             row["status"] = f"invalid: {exc}"
         except (ArithmeticError, RuntimeError) as exc:
             row["status"] = f"error: {type(exc).__name__}: {exc}"
         row["seconds"] = time.perf_counter() - t0
         rows.append(row)
-    return rows
+    return rows, solved
 
 
-def _chunks(scenarios: list[dict], workers: int) -> list[list[tuple[int, dict]]]:
-    """Contiguous chunks, about four per worker and at most 25 scenarios each."""
-    indexed = list(enumerate(scenarios))
-    size = max(1, min(25, math.ceil(len(indexed) / (4 * workers))))
-    return [indexed[i : i + size] for i in range(0, len(indexed), size)]
+def _solve_task(task: tuple) -> tuple[int, list[dict[str, Any]], list]:
+    """What a worker runs: one chunk of a lane, started from the lane's solved history."""
+    lane, *args = task
+    return (lane, *_solved_along(*args))
 
 
-def _solve_packed(args: tuple) -> list[dict[str, Any]]:
-    return solve_chunk(*args)
+class _Lanes:
+    """The scenarios in lanes (one per worker), each lane's chunks one after the other.
+
+    A chunk goes out when the one before it in its lane is back, with the lane's last
+    :data:`HISTORY` solutions, so each scenario starts from its neighbours solved before it
+    whichever process solves it.
+    """
+
+    def __init__(self, base, todo: list[dict], workers: int, power, splits, mode):
+        points = coordinates(todo)
+        order = nearest_path(points)
+        self.base, self.power, self.splits, self.mode = base, power, splits, mode
+        self.points = points
+        self.todo = todo
+        self.pending = [_cut(lane) for lane in lanes(order, workers)]
+        self.history: list[list] = [[] for _ in self.pending]
+
+    def first(self) -> list[tuple]:
+        """The first chunk of every lane."""
+        return [self._task(lane) for lane in range(len(self.pending)) if self.pending[lane]]
+
+    def follow(self, done: tuple) -> tuple | None:
+        """The next chunk of the lane of the chunk ``done`` (None at the lane's end)."""
+        lane, _, solved = done
+        self.history[lane] = [*self.history[lane], *solved][-HISTORY:]
+        return self._task(lane) if self.pending[lane] else None
+
+    def chunks(self) -> list[list[tuple[int, dict]]]:
+        """Every chunk, lane after lane, as ``(index, values)`` pairs: for a cluster."""
+        return [[(i, self.todo[i]) for i in chunk] for lane in self.pending for chunk in lane]
+
+    def _task(self, lane: int) -> tuple:
+        indexes = self.pending[lane].pop(0)
+        chunk = [(i, self.todo[i]) for i in indexes]
+        points = self.points[indexes]
+        args = (self.base, chunk, points, self.power, self.splits, self.mode)
+        return (lane, *args, self.history[lane])
 
 
-def _run_local(base, chunks, power, splits, mode, workers) -> Generator[list[dict]]:
+def _cut(lane: list[int]) -> list[list[int]]:
+    """A lane's chunks: about four per lane (a progress report each), at most 25 scenarios."""
+    size = max(1, min(25, math.ceil(len(lane) / 4)))
+    return [lane[i : i + size] for i in range(0, len(lane), size)]
+
+
+def _run_local(lanes_: _Lanes, workers: int) -> Generator[tuple]:
     if workers == 1:
-        for chunk in chunks:
-            yield solve_chunk(base, chunk, power, splits, mode)
+        task: tuple | None
+        for task in lanes_.first():
+            while task is not None:
+                done = _solve_task(task)
+                yield done
+                task = lanes_.follow(done)
         return
-    work = [(base, chunk, power, splits, mode) for chunk in chunks]
-    yield from pool_map(_solve_packed, work, workers)
+    yield from pool_feed(_solve_task, lanes_.first(), workers, lanes_.follow, "pacing.sweep")
 
 
-def _run_dask(base, chunks, power, splits, mode, client, timeout_s) -> Generator[list[dict]]:
+def _run_dask(lanes_: _Lanes, client, timeout_s) -> Generator[tuple]:
+    """The lanes' chunks mapped at once on the cluster, each warm-started within itself."""
+    chunks = lanes_.chunks()
+    count = len(chunks)
     futures = client.map(
         solve_chunk,
-        [base] * len(chunks),
+        [lanes_.base] * count,
         chunks,
-        [power] * len(chunks),
-        [splits] * len(chunks),
-        [mode] * len(chunks),
+        [lanes_.power] * count,
+        [lanes_.splits] * count,
+        [lanes_.mode] * count,
         pure=False,
     )
-    return results(client, futures, timeout_s)
+    for rows in results(client, futures, timeout_s):
+        yield -1, rows, []
 
 
 def sweep(
@@ -292,17 +398,13 @@ def sweep(
     todo = _scenarios(grid, scenarios, max_scenarios)
     check_keys(dict.fromkeys(k for s in todo for k in s), "the sweep's scenarios")
     workers = _workers(workers, len(todo))
-    chunks = _chunks(todo, workers)
     cores = workers if client is None else _threads(client, timeout_s)
     mode = _prepared(problem, _compile_mode(compile, power, len(todo), cores))
-    runs = (
-        _run_dask(problem, chunks, power, splits, mode, client, timeout_s)
-        if client is not None
-        else _run_local(problem, chunks, power, splits, mode, workers)
-    )
+    paths = _Lanes(problem, todo, cores if client is not None else workers, power, splits, mode)
+    runs = _run_dask(paths, client, timeout_s) if client is not None else _run_local(paths, workers)
     rows: list[dict] = []
     try:
-        for done in runs:
+        for _, done, _ in runs:
             rows += done
             if progress is not None:
                 progress(len(rows), len(todo))

@@ -14,7 +14,7 @@ from __future__ import annotations
 import signal
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Any, Literal
@@ -96,6 +96,8 @@ class IpoptSettings:
         Print IPOPT's iterations.
     pivot_order : {"auto", "amd", "amf", "scotch", "pord", "metis", "qamd"}
         MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
+    warm_mu_init : float
+        IPOPT's ``mu_init`` for a warm start (a sweep's: :data:`pacing.sweeps.WARM_MU_INIT`).
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
         (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one and
@@ -112,9 +114,11 @@ class IpoptSettings:
     verbose: bool = False
     compile: CompileMode = "auto"
     pivot_order: str = "auto"
+    warm_mu_init: float = float(WARM_START_OPTIONS["mu_init"])
 
     def __post_init__(self):
         check_compile_mode("ipopt.compile", self.compile)
+        check_number("ipopt.warm_mu_init", self.warm_mu_init, 1e-14, 1.0)
         check_number("ipopt.tolerance", self.tolerance, 1e-14, 1e-2)
         check_integer("ipopt.max_iterations", self.max_iterations, 1, 100000)
         if self.mu_strategy not in ("monotone", "adaptive"):
@@ -138,7 +142,7 @@ class IpoptSettings:
             "mumps_pivot_order": PIVOT_ORDERS[self.pivot_order],
         }
         if warm:
-            ipopt.update(WARM_START_OPTIONS)
+            ipopt.update(WARM_START_OPTIONS, mu_init=self.warm_mu_init)
         return {"expand": self.expand, "print_time": False, "ipopt": ipopt}
 
 
@@ -294,6 +298,10 @@ class PacingOptimizer:
         self._previous: dict[str, np.ndarray] | None = None
         self.build_s = time.perf_counter() - t0
 
+    def warm_from(self, solution: Mapping[str, Any]) -> None:
+        """Start the next warm :meth:`solve` from ``solution``'s x, lam_x, lam_g (this NLP's)."""
+        self._previous = {k: np.ravel(solution[k]).astype(float) for k in ("x", "lam_x", "lam_g")}
+
     @property
     def intervals(self) -> dict[str, int]:
         """Collocation intervals of each phase of the statement, by phase name."""
@@ -369,6 +377,13 @@ class PacingOptimizer:
         KeyboardInterrupt
             If Ctrl-C stopped IPOPT (CasADi alone would report a failed solve).
         """
+        statement, raw, stats = self.solve_raw(problem, warm_start=warm_start, start=start)
+        return self._result(statement, raw, stats)
+
+    def solve_raw(
+        self, problem: Problem | None = None, *, warm_start=True, start: OptimalPacing | None = None
+    ) -> tuple[OptimalControlProblem, dict[str, Any], SolverStats]:
+        """:meth:`solve` without the ride: the statement, the solution (raw), the statistics."""
         problem = self.template if problem is None else _check_problem(problem, "solve")
         self.check_compatible(problem)
         statement = self.state(problem)
@@ -408,7 +423,7 @@ class PacingOptimizer:
         if solver_stats.success:
             self._previous = raw
         solved = self.transcription.solved_parameters(raw["x"], pvec)  # any free ones solved
-        return self._result(statement, {**raw, "parameters": solved}, solver_stats)
+        return statement, {**raw, "parameters": solved}, solver_stats
 
     def _result(
         self, statement: OptimalControlProblem, raw: dict[str, Any], stats: SolverStats
