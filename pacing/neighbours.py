@@ -83,7 +83,8 @@ def nearest_path(points: np.ndarray) -> list[int]:
     order = [at]
     left[at] = False
     for _ in range(count - 1):
-        distance = np.where(left, np.linalg.norm(points - points[at], axis=1), np.inf)
+        distance = np.linalg.norm(points - points[at], axis=1).round(9)  # ties as ties
+        distance[~left] = np.inf
         at = int(np.argmin(distance))
         order.append(at)
         left[at] = False

@@ -267,12 +267,13 @@ class _Lanes:
 
     A chunk goes out when the one before it in its lane is back, with the lane's last
     :data:`HISTORY` solutions, so each scenario starts from its neighbours solved before it
-    whichever process solves it.
+    whichever process solves it. A grid keeps its snake (``ordered``); other scenarios go in
+    :func:`pacing.neighbours.nearest_path` order.
     """
 
-    def __init__(self, base, todo: list[dict], workers: int, power, splits, mode):
+    def __init__(self, base, todo: list[dict], workers: int, power, splits, mode, ordered):
         points = coordinates(todo)
-        order = nearest_path(points)
+        order = list(range(len(todo))) if ordered else nearest_path(points)
         self.base, self.power, self.splits, self.mode = base, power, splits, mode
         self.points = points
         self.todo = todo
@@ -400,7 +401,8 @@ def sweep(
     workers = _workers(workers, len(todo))
     cores = workers if client is None else _threads(client, timeout_s)
     mode = _prepared(problem, _compile_mode(compile, power, len(todo), cores))
-    paths = _Lanes(problem, todo, cores if client is not None else workers, power, splits, mode)
+    lanes_count = cores if client is not None else workers
+    paths = _Lanes(problem, todo, lanes_count, power, splits, mode, ordered=grid is not None)
     runs = _run_dask(paths, client, timeout_s) if client is not None else _run_local(paths, workers)
     rows: list[dict] = []
     try:
