@@ -15,6 +15,7 @@ refused at once with one line that names the guard (:func:`check_guarded`).
 from __future__ import annotations
 
 import ast
+import linecache
 import multiprocessing
 import sys
 import threading
@@ -72,10 +73,9 @@ def _unguarded_line() -> tuple[str, int] | None:
         frame = frame.f_back  # type: ignore[assignment]  # f_back is None at the bottom
     if frame is None:
         return None
-    try:
-        with open(path, encoding="utf-8") as file:
-            tree = ast.parse(file.read(), path)
-    except (OSError, SyntaxError, ValueError):
+    try:  # the script's source as tracebacks and warnings read it (no file of the user's)
+        tree = ast.parse("".join(linecache.getlines(path)), path)
+    except (SyntaxError, ValueError):
         return None
     line = frame.f_lineno
     for node in tree.body:

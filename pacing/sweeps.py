@@ -10,10 +10,15 @@ Scenarios come from a grid, a table or random draws around the base problem
 (:mod:`pacing.scenarios`, re-exported here; for the uncertainty of a plan:
 :func:`spread_summary`).
 
-The scenarios are cut into contiguous chunks, and each chunk is solved in one process, in
-order, by an optimiser that the process keeps between chunks (:func:`solve_chunk`). Locally
-the chunks go to a pool of worker processes; with a ``dask.distributed`` client they go to
-its workers, which keep their optimisers between tasks the same way.
+The scenarios are solved along a path through parameter space (a grid's snake, else nearest
+to nearest, :mod:`pacing.neighbours`), cut into one lane per worker; each scenario starts,
+primal and dual, from the prediction of its lane's solved neighbours, and IPOPT's barrier
+parameter from :data:`WARM_MU_INIT`. A lane's chunks go out one after another, each with the
+lane's last solutions, to a pool of worker processes (forked where safe,
+:mod:`pacing._pool`) that keep their optimisers (the NLP built once a process). With a
+``dask.distributed`` client every chunk goes at once to its workers, each warm-started
+within itself (:func:`solve_chunk`). Without splits asked, the ride of a solve is not built:
+the finish is the last knot's time.
 """
 
 from __future__ import annotations
@@ -368,7 +373,10 @@ def sweep(
     client : dask.distributed.Client, optional
         Run on that cluster's workers; default: this machine's cores.
     workers : int, optional
-        Local worker processes (default: the cores; 1 solves in this process).
+        Local worker processes (default: the cores; 1 solves in this process), one lane of
+        scenarios each. Forked on Linux where safe; spawned elsewhere, when a script must
+        call ``sweep`` under ``if __name__ == "__main__":`` (a script that does not is
+        refused at once, RuntimeError naming the guard).
     splits : bool
         Add each scenario's half-lap times (``splits_s``).
     progress : callable, optional

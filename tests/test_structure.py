@@ -170,6 +170,7 @@ LAYERS = (
         "pacing.changes",
         "pacing.steps",
         "pacing.scenarios",
+        "pacing.neighbours",
     ),
     ("pacing.integrate", "pacing.postprocess", "pacing.peak_power"),
     ("pacing.paper", "pacing.simulation"),
