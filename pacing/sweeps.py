@@ -37,7 +37,6 @@ from pacing.cluster import SCHEDULER_TIMEOUT_S, answered, results
 from pacing.frames import require_pandas
 from pacing.neighbours import (
     HISTORY,
-    SOLUTION_KEYS,
     coordinates,
     lanes,
     nearest_path,
@@ -193,28 +192,21 @@ def _solve_one(
 def _optimised(problem: Problem, row: dict, compile_mode: CompileMode, start) -> dict | None:
     """Fill ``row`` with the optimum of ``problem``; its solution if the solve converged.
 
-    Without splits the ride is not built: the finish is the last knot's time
-    (:meth:`PacingOptimizer.solve_raw`, 57 of 146 ms of CPU a warm-started scenario saved).
+    Without splits the ride is not built, only its knots (``rides`` False: 57 of
+    146 ms of CPU a warm-started scenario saved).
     """
-    from pacing.optimal.optimum import join_phases
-
     optimizer = _optimizer_for(problem, compile_mode)
     if start is not None:
         optimizer.warm_from(start)
-    warm = start is not None
+    optimizer.rides = "splits_s" in row
+    result = optimizer.solve(problem, warm_start=start is not None)
+    row.update(status=result.solver.status, iterations=result.solver.iterations)
+    row["success"] = bool(result.success and result.finished)
+    if result.finished:
+        row["finish_time_s"] = float(result.finish_time_s)
     if "splits_s" in row:
-        result = optimizer.solve(problem, warm_start=warm)
-        stats, raw, finish = result.solver, result.raw, result.finish_time_s or math.nan
         row["splits_s"] = [float(split.time_s) for split in result.splits]
-    else:
-        _, raw, stats = optimizer.solve_raw(problem, warm_start=warm)
-        nodes = join_phases(optimizer.transcription.nodes(raw["x"], raw["parameters"]), linked=True)
-        finish = float(nodes["time_s"][-1])
-        if not stats.success:
-            warnings.warn(f"optimisation failed ({stats.status})", RuntimeWarning, stacklevel=2)
-    row.update(status=stats.status, iterations=stats.iterations, success=stats.success)
-    row["finish_time_s"] = finish
-    return {k: raw[k] for k in SOLUTION_KEYS} if stats.success else None
+    return optimizer.solution if result.success else None
 
 
 def solve_chunk(

@@ -32,6 +32,7 @@ from pacing.optimal.optimum import (
     SERIES_KEYS,
     OptimalPacing,
     SolverStats,
+    knot_pacing,
     optimal_pacing,
 )
 from pacing.optimal.transcription import Transcription
@@ -223,6 +224,8 @@ class PacingOptimizer:
     parameter value alike.
     """
 
+    rides = True
+    """Whether :meth:`solve` builds the whole ride; False: the knots (:func:`knot_pacing`)."""
     AUTO_COMPILES = False
     """Whether ``IpoptSettings(compile="auto")`` compiles on a cache miss: not for one rider,
     whose NLP solves in the VM in less time than its compile takes."""
@@ -297,6 +300,11 @@ class PacingOptimizer:
         self.lbg, self.ubg = self.transcription.lbg, self.transcription.ubg
         self._previous: dict[str, np.ndarray] | None = None
         self.build_s = time.perf_counter() - t0
+
+    @property
+    def solution(self) -> dict[str, np.ndarray] | None:
+        """The last converged solve's x, lam_x, lam_g (or what :meth:`warm_from` was given)."""
+        return self._previous
 
     def warm_from(self, solution: Mapping[str, Any]) -> None:
         """Start the next warm :meth:`solve` from ``solution``'s x, lam_x, lam_g (this NLP's)."""
@@ -377,13 +385,6 @@ class PacingOptimizer:
         KeyboardInterrupt
             If Ctrl-C stopped IPOPT (CasADi alone would report a failed solve).
         """
-        statement, raw, stats = self.solve_raw(problem, warm_start=warm_start, start=start)
-        return self._result(statement, raw, stats)
-
-    def solve_raw(
-        self, problem: Problem | None = None, *, warm_start=True, start: OptimalPacing | None = None
-    ) -> tuple[OptimalControlProblem, dict[str, Any], SolverStats]:
-        """:meth:`solve` without the ride: the statement, the solution (raw), the statistics."""
         problem = self.template if problem is None else _check_problem(problem, "solve")
         self.check_compatible(problem)
         statement = self.state(problem)
@@ -423,7 +424,10 @@ class PacingOptimizer:
         if solver_stats.success:
             self._previous = raw
         solved = self.transcription.solved_parameters(raw["x"], pvec)  # any free ones solved
-        return statement, {**raw, "parameters": solved}, solver_stats
+        raw = {**raw, "parameters": solved}
+        if not self.rides:
+            return knot_pacing(self.transcription, statement, raw, solver_stats)
+        return self._result(statement, raw, solver_stats)
 
     def _result(
         self, statement: OptimalControlProblem, raw: dict[str, Any], stats: SolverStats

@@ -29,6 +29,7 @@ __all__ = [
     "SolverStats",
     "crossed_splits",
     "join_phases",
+    "knot_pacing",
     "optimal_pacing",
     "ride_quantities",
 ]
@@ -402,6 +403,36 @@ def optimal_pacing(
     dense = join_phases(tr.dense(raw["x"], pvec, DENSE_POINTS), linked=False)
     series = ride_quantities(dense, statement.track, pvec, clip=True)
     return OptimalPacing(**ride_fields(tr, statement, raw, stats, nodes, series))
+
+
+def knot_pacing(
+    tr: Transcription, statement: OptimalControlProblem, raw: dict, stats: SolverStats
+) -> OptimalPacing:
+    """The ride of a solve at its knots alone: the finish and ``nodes``, no splits or laps.
+
+    Its ``series`` are the ``nodes``, not the collocation polynomials; nothing warns. What a
+    sweep needs of each of many solves: 57 of 146 ms of CPU a warm-started scenario go to
+    :func:`optimal_pacing`'s dense series, splits and laps (benchmarks/README.md).
+    """
+    pvec = raw["parameters"]
+    nodes = ride_quantities(
+        join_phases(tr.nodes(raw["x"], pvec), linked=True), statement.track, pvec
+    )
+    return OptimalPacing(
+        problem=statement.problem,
+        finish_time_s=float(nodes["time_s"][-1]),
+        splits=(),
+        laps=(),
+        series=nodes,
+        warnings=() if stats.success else (f"solver did not converge: {stats.status}",),
+        solver=stats,
+        finish_distance_m=float(nodes["distance_m"][-1]),
+        start_phase_m=statement.start_phase_m,
+        timed_from_m=statement.timed_from_m,
+        timed_from_s=_time_at(nodes, statement.timed_from_m),
+        nodes=nodes,
+        raw=raw,
+    )
 
 
 def ride_fields(
