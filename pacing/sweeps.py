@@ -10,10 +10,15 @@ Scenarios come from a grid, a table or random draws around the base problem
 (:mod:`pacing.scenarios`, re-exported here; for the uncertainty of a plan:
 :func:`spread_summary`).
 
-The scenarios are cut into contiguous chunks, and each chunk is solved in one process, in
-order, by an optimiser that the process keeps between chunks (:func:`solve_chunk`). Locally
-the chunks go to a pool of worker processes; with a ``dask.distributed`` client they go to
-its workers, which keep their optimisers between tasks the same way.
+The scenarios are solved along a path through parameter space (a grid's snake, else nearest
+to nearest, :mod:`pacing.neighbours`), cut into one lane per worker; each scenario starts,
+primal and dual, from the prediction of its lane's solved neighbours, and IPOPT's barrier
+parameter from :data:`WARM_MU_INIT`. A lane's chunks go out one after another, each with the
+lane's last solutions, to a pool of worker processes (forked where safe,
+:mod:`pacing._pool`) that keep their optimisers (the NLP built once a process). With a
+``dask.distributed`` client every chunk goes at once to its workers, each warm-started
+within itself (:func:`solve_chunk`). Without splits asked, the ride of a solve is not built:
+the finish is the last knot's time.
 """
 
 from __future__ import annotations
@@ -21,14 +26,22 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Generator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pacing._pool import pool_map
+from pacing._pool import pool_feed
 from pacing.cluster import SCHEDULER_TIMEOUT_S, answered, results
 from pacing.frames import require_pandas
+from pacing.neighbours import (
+    HISTORY,
+    coordinates,
+    lanes,
+    nearest_path,
+    predicted,
+)
 from pacing.problem import (
     Problem,
     check_problem,
@@ -78,6 +91,13 @@ COMPILE_PER_WORKER = 20
 the default problem (27 warm-started iterations at 6 ms instead of 19 ms): it pays after
 about 20 solves a worker (benchmarks/README.md, "Compiled NLP")."""
 
+WARM_MU_INIT = 1e-9
+"""IPOPT's barrier parameter at the start of a sweep's warm solve (:class:`IpoptSettings`
+``warm_mu_init``): its starts are predicted from solved neighbours, close enough to begin
+below the tolerance (6.9 iterations a scenario of a 10 x 10 CdA x CP grid against 13.2 from
+1e-6, the finishes within 0.4 microseconds; benchmarks/README.md, "Sweeps that
+warm-start")."""
+
 _OPTIMIZERS: list = []
 """Optimisers this process built, kept between chunks (and Dask tasks) for warm starts."""
 
@@ -93,7 +113,8 @@ def _optimizer_for(problem: Problem, compile_mode: CompileMode = "auto"):
         except ValueError:
             continue
         return optimizer
-    optimizer = PacingOptimizer(problem, solver=IpoptSettings(compile=compile_mode))
+    settings = IpoptSettings(compile=compile_mode, warm_mu_init=WARM_MU_INIT)
+    optimizer = PacingOptimizer(problem, solver=settings)
     _OPTIMIZERS.append(optimizer)
     return optimizer
 
@@ -144,24 +165,48 @@ def _solve_one(
     power: PowerProfile | None,
     row: dict,
     compile_mode: CompileMode = "auto",
-) -> None:
-    """Fill ``row`` with the outcome of one scenario; every failure is its status."""
+    start: Mapping[str, np.ndarray] | None = None,
+) -> dict[str, np.ndarray] | None:
+    """Fill ``row`` with the outcome of one scenario; every failure is its status.
+
+    ``start``: the primal-dual point the solve starts from (:func:`pacing.neighbours.predicted`);
+    without one, IPOPT's cold start. Returns the solution of a successful solve.
+    """
     from pacing.simulation import simulate
 
     problem = base
     for key, value in values.items():
         problem = with_value(problem, key, value)
     if power is None:
-        result = _optimizer_for(problem, compile_mode).solve(problem)
-        row.update(status=result.solver.status, iterations=result.solver.iterations)
-    else:
-        result = simulate(problem, power)
-        row["status"] = "finished" if result.finished else "not finished"
+        return _optimised(problem, row, compile_mode, start)
+    result = simulate(problem, power)
+    row["status"] = "finished" if result.finished else "not finished"
+    row["success"] = bool(result.success and result.finished)
+    if result.finished and result.finish_time_s is not None:
+        row["finish_time_s"] = float(result.finish_time_s)
+    if "splits_s" in row:
+        row["splits_s"] = [float(split.time_s) for split in result.splits]
+    return None
+
+
+def _optimised(problem: Problem, row: dict, compile_mode: CompileMode, start) -> dict | None:
+    """Fill ``row`` with the optimum of ``problem``; its solution if the solve converged.
+
+    Without splits the ride is not built, only its knots (``rides`` False: 57 of
+    146 ms of CPU a warm-started scenario saved).
+    """
+    optimizer = _optimizer_for(problem, compile_mode)
+    if start is not None:
+        optimizer.warm_from(start)
+    optimizer.rides = "splits_s" in row
+    result = optimizer.solve(problem, warm_start=start is not None)
+    row.update(status=result.solver.status, iterations=result.solver.iterations)
     row["success"] = bool(result.success and result.finished)
     if result.finished:
         row["finish_time_s"] = float(result.finish_time_s)
     if "splits_s" in row:
         row["splits_s"] = [float(split.time_s) for split in result.splits]
+    return optimizer.solution if result.success else None
 
 
 def solve_chunk(
@@ -173,61 +218,120 @@ def solve_chunk(
 ) -> list[dict[str, Any]]:
     """Rows of the scenarios ``(index, values)`` of a chunk, solved in order in this process.
 
-    What a worker runs: optimisers are kept in the process between calls, so each solve is
-    warm-started from the one before; ``compile_mode`` is their :class:`IpoptSettings`
-    ``compile``. A scenario the problem refuses (a value out of range)
-    or whose solve raises is a row with ``"invalid: ..."`` or ``"error: ..."`` as status.
+    What a worker runs: optimisers are kept in the process between calls, and each solve
+    after the first is warm-started (primal and dual) from the solutions of the chunk's
+    scenarios solved before it (:func:`pacing.neighbours.predicted`); ``compile_mode`` is
+    their :class:`IpoptSettings` ``compile``. A scenario the problem refuses (a value out of
+    range) or whose solve raises is a row with ``"invalid: ..."`` or ``"error: ..."`` as
+    status.
     """
-    import warnings
+    points = coordinates([values for _, values in chunk])
+    rows, _ = _solved_along(base, chunk, points, power, splits, compile_mode, [])
+    return rows
 
-    rows = []
-    for index, values in chunk:
+
+def _solved_along(base, chunk, points, power, splits, compile_mode, history):
+    """Rows of ``chunk``'s scenarios solved in order, and the ``(point, solution)`` solved."""
+    rows, solved, history = [], [], list(history)
+    for (index, values), point in zip(chunk, points, strict=True):
         row = _row(index, values, splits)
         t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                _solve_one(base, values, power, row, compile_mode)
+                start = predicted(point, history) if power is None else None
+                solution = _solve_one(base, values, power, row, compile_mode, start)
+            if solution is not None:
+                solved.append((point, solution))
+                history = [*history, (point, solution)][-HISTORY:]
         except (ValueError, TypeError) as exc:
             row["status"] = f"invalid: {exc}"
         except (ArithmeticError, RuntimeError) as exc:
             row["status"] = f"error: {type(exc).__name__}: {exc}"
         row["seconds"] = time.perf_counter() - t0
         rows.append(row)
-    return rows
+    return rows, solved
 
 
-def _chunks(scenarios: list[dict], workers: int) -> list[list[tuple[int, dict]]]:
-    """Contiguous chunks, about four per worker and at most 25 scenarios each."""
-    indexed = list(enumerate(scenarios))
-    size = max(1, min(25, math.ceil(len(indexed) / (4 * workers))))
-    return [indexed[i : i + size] for i in range(0, len(indexed), size)]
+def _solve_task(task: tuple) -> tuple[int, list[dict[str, Any]], list]:
+    """What a worker runs: one chunk of a lane, started from the lane's solved history."""
+    lane, *args = task
+    return (lane, *_solved_along(*args))
 
 
-def _solve_packed(args: tuple) -> list[dict[str, Any]]:
-    return solve_chunk(*args)
+class _Lanes:
+    """The scenarios in lanes (one per worker), each lane's chunks one after the other.
+
+    A chunk goes out when the one before it in its lane is back, with the lane's last
+    :data:`HISTORY` solutions, so each scenario starts from its neighbours solved before it
+    whichever process solves it. A grid keeps its snake (``ordered``); other scenarios go in
+    :func:`pacing.neighbours.nearest_path` order.
+    """
+
+    def __init__(self, base, todo: list[dict], workers: int, power, splits, mode, ordered):
+        points = coordinates(todo)
+        order = list(range(len(todo))) if ordered else nearest_path(points)
+        self.base, self.power, self.splits, self.mode = base, power, splits, mode
+        self.points = points
+        self.todo = todo
+        self.pending = [_cut(lane) for lane in lanes(order, workers)]
+        self.history: list[list] = [[] for _ in self.pending]
+
+    def first(self) -> list[tuple]:
+        """The first chunk of every lane."""
+        return [self._task(lane) for lane in range(len(self.pending)) if self.pending[lane]]
+
+    def follow(self, done: tuple) -> tuple | None:
+        """The next chunk of the lane of the chunk ``done`` (None at the lane's end)."""
+        lane, _, solved = done
+        self.history[lane] = [*self.history[lane], *solved][-HISTORY:]
+        return self._task(lane) if self.pending[lane] else None
+
+    def chunks(self) -> list[list[tuple[int, dict]]]:
+        """Every chunk, lane after lane, as ``(index, values)`` pairs: for a cluster."""
+        return [[(i, self.todo[i]) for i in chunk] for lane in self.pending for chunk in lane]
+
+    def _task(self, lane: int) -> tuple:
+        indexes = self.pending[lane].pop(0)
+        chunk = [(i, self.todo[i]) for i in indexes]
+        points = self.points[indexes]
+        args = (self.base, chunk, points, self.power, self.splits, self.mode)
+        return (lane, *args, self.history[lane])
 
 
-def _run_local(base, chunks, power, splits, mode, workers) -> Generator[list[dict]]:
+def _cut(lane: list[int]) -> list[list[int]]:
+    """A lane's chunks: about four per lane (a progress report each), at most 25 scenarios."""
+    size = max(1, min(25, math.ceil(len(lane) / 4)))
+    return [lane[i : i + size] for i in range(0, len(lane), size)]
+
+
+def _run_local(lanes_: _Lanes, workers: int) -> Generator[tuple]:
     if workers == 1:
-        for chunk in chunks:
-            yield solve_chunk(base, chunk, power, splits, mode)
+        task: tuple | None
+        for task in lanes_.first():
+            while task is not None:
+                done = _solve_task(task)
+                yield done
+                task = lanes_.follow(done)
         return
-    work = [(base, chunk, power, splits, mode) for chunk in chunks]
-    yield from pool_map(_solve_packed, work, workers)
+    yield from pool_feed(_solve_task, lanes_.first(), workers, lanes_.follow, "pacing.sweep")
 
 
-def _run_dask(base, chunks, power, splits, mode, client, timeout_s) -> Generator[list[dict]]:
+def _run_dask(lanes_: _Lanes, client, timeout_s) -> Generator[tuple]:
+    """The lanes' chunks mapped at once on the cluster, each warm-started within itself."""
+    chunks = lanes_.chunks()
+    count = len(chunks)
     futures = client.map(
         solve_chunk,
-        [base] * len(chunks),
+        [lanes_.base] * count,
         chunks,
-        [power] * len(chunks),
-        [splits] * len(chunks),
-        [mode] * len(chunks),
+        [lanes_.power] * count,
+        [lanes_.splits] * count,
+        [lanes_.mode] * count,
         pure=False,
     )
-    return results(client, futures, timeout_s)
+    for rows in results(client, futures, timeout_s):
+        yield -1, rows, []
 
 
 def sweep(
@@ -261,7 +365,10 @@ def sweep(
     client : dask.distributed.Client, optional
         Run on that cluster's workers; default: this machine's cores.
     workers : int, optional
-        Local worker processes (default: the cores; 1 solves in this process).
+        Local worker processes (default: the cores; 1 solves in this process), one lane of
+        scenarios each. Forked on Linux where safe; spawned elsewhere, when a script must
+        call ``sweep`` under ``if __name__ == "__main__":`` (a script that does not is
+        refused at once, RuntimeError naming the guard).
     splits : bool
         Add each scenario's half-lap times (``splits_s``).
     progress : callable, optional
@@ -292,17 +399,14 @@ def sweep(
     todo = _scenarios(grid, scenarios, max_scenarios)
     check_keys(dict.fromkeys(k for s in todo for k in s), "the sweep's scenarios")
     workers = _workers(workers, len(todo))
-    chunks = _chunks(todo, workers)
     cores = workers if client is None else _threads(client, timeout_s)
     mode = _prepared(problem, _compile_mode(compile, power, len(todo), cores))
-    runs = (
-        _run_dask(problem, chunks, power, splits, mode, client, timeout_s)
-        if client is not None
-        else _run_local(problem, chunks, power, splits, mode, workers)
-    )
+    lanes_count = cores if client is not None else workers
+    paths = _Lanes(problem, todo, lanes_count, power, splits, mode, ordered=grid is not None)
+    runs = _run_dask(paths, client, timeout_s) if client is not None else _run_local(paths, workers)
     rows: list[dict] = []
     try:
-        for done in runs:
+        for _, done, _ in runs:
             rows += done
             if progress is not None:
                 progress(len(rows), len(todo))

@@ -12,6 +12,7 @@ knows which event it solves. The result is an :class:`OptimalPacing`, a
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -30,6 +31,7 @@ from pacing.optimal.optimum import (
     SERIES_KEYS,
     OptimalPacing,
     SolverStats,
+    knot_pacing,
     optimal_pacing,
 )
 from pacing.optimal.transcription import Transcription
@@ -94,6 +96,8 @@ class IpoptSettings:
         Print IPOPT's iterations.
     pivot_order : {"auto", "amd", "amf", "scotch", "pord", "metis", "qamd"}
         MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
+    warm_mu_init : float
+        IPOPT's ``mu_init`` for a warm start (a sweep's: :data:`pacing.sweeps.WARM_MU_INIT`).
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
         (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one,
@@ -111,9 +115,11 @@ class IpoptSettings:
     verbose: bool = False
     compile: CompileMode = "auto"
     pivot_order: str = "auto"
+    warm_mu_init: float = float(WARM_START_OPTIONS["mu_init"])
 
     def __post_init__(self):
         check_compile_mode("ipopt.compile", self.compile)
+        check_number("ipopt.warm_mu_init", self.warm_mu_init, 1e-14, 1.0)
         check_number("ipopt.tolerance", self.tolerance, 1e-14, 1e-2)
         check_integer("ipopt.max_iterations", self.max_iterations, 1, 100000)
         if self.mu_strategy not in ("monotone", "adaptive"):
@@ -137,7 +143,7 @@ class IpoptSettings:
             "mumps_pivot_order": PIVOT_ORDERS[self.pivot_order],
         }
         if warm:
-            ipopt.update(WARM_START_OPTIONS)
+            ipopt.update(WARM_START_OPTIONS, mu_init=self.warm_mu_init)
         return {"expand": self.expand, "print_time": False, "ipopt": ipopt}
 
 
@@ -171,6 +177,8 @@ class PacingOptimizer:
     parameter value alike.
     """
 
+    rides = True
+    """Whether :meth:`solve` builds the whole ride; False: the knots (:func:`knot_pacing`)."""
     AUTO_COMPILES = False
     """Whether ``IpoptSettings(compile="auto")`` compiles every cache miss: not for one rider,
     whose NLP is compiled by its size (:func:`pacing.optimal.nlp_cache.compiles_at_once`)."""
@@ -262,6 +270,15 @@ class PacingOptimizer:
         library, self.pending = self.pending.library(), None
         if library is not None:
             self._use(library)
+
+    @property
+    def solution(self) -> dict[str, np.ndarray] | None:
+        """The last converged solve's x, lam_x, lam_g (or what :meth:`warm_from` was given)."""
+        return self._previous
+
+    def warm_from(self, solution: Mapping[str, Any]) -> None:
+        """Start the next warm :meth:`solve` from ``solution``'s x, lam_x, lam_g (this NLP's)."""
+        self._previous = {k: np.ravel(solution[k]).astype(float) for k in ("x", "lam_x", "lam_g")}
 
     @property
     def intervals(self) -> dict[str, int]:
@@ -363,7 +380,10 @@ class PacingOptimizer:
         if solver_stats.success:
             self._previous = raw
         solved = self.transcription.solved_parameters(raw["x"], pvec)  # any free ones solved
-        return self._result(statement, {**raw, "parameters": solved}, solver_stats)
+        raw = {**raw, "parameters": solved}
+        if not self.rides:
+            return knot_pacing(self.transcription, statement, raw, solver_stats)
+        return self._result(statement, raw, solver_stats)
 
     def _start(
         self, problem: Problem, statement: OptimalControlProblem, args: dict[str, Any],
