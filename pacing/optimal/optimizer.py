@@ -222,6 +222,9 @@ class PacingOptimizer:
     AUTO_COMPILES = False
     """Whether ``IpoptSettings(compile="auto")`` compiles on a cache miss: not for one rider,
     whose NLP solves in the VM in less time than its compile takes."""
+    WARM_START_OPTIONS: dict[str, str | float] = WARM_START_OPTIONS
+    """IPOPT's options for a warm start (:data:`WARM_START_OPTIONS` unless a subclass
+    tunes them for its NLP)."""
 
     def __init__(
         self,
@@ -306,10 +309,16 @@ class PacingOptimizer:
         It costs as much to build as the cold solver (about 2 s for the hour's NLP).
         """
         if self._warm is None:
-            options = solver_options(self.settings.options(warm=True), self.library)
+            settings = self.settings.options(warm=True)
+            settings["ipopt"].update(self.WARM_START_OPTIONS)
+            options = solver_options(settings, self.library)
             nlp = self.library or self.transcription.nlp
             self._warm = ca.nlpsol("pacing_warm", "ipopt", nlp, options)
         return self._warm
+
+    def prepare_warm_start(self) -> None:
+        """Build the warm-start solver now (before forking workers that warm-start, say)."""
+        self._warm_solver  # noqa: B018 (built on first use)
 
     def state(self, problem: Problem) -> OptimalControlProblem:
         """The optimal-control statement this optimiser solves, for ``problem``."""

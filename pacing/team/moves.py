@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import itertools
 
-from pacing.problem import TurnPlan
+from pacing.problem import Problem, TurnPlan
+from pacing.team.segments import _team_of
 
 __all__ = [
     "LONGEST_TURN",
@@ -210,3 +211,23 @@ def shape_moves(plan: TurnPlan, segments: int) -> list[TurnPlan]:
                 moved = (*lengths[:i], lengths[i] + step, *lengths[i + 1 :])
                 out.append(periodic_plan(plan.order, first, moved, segments, at))
     return [q for q in out if q.pull_off is not None or plan.pull_off is None]
+
+
+def _distinct_orders(problem: Problem, order: tuple[int, ...]) -> list[tuple[int, ...]]:
+    """``order`` and every other order of the riders that is another race.
+
+    Orders that only swap riders of the same values (four copies of one rider, say) are the
+    same race, and are left out. Listed by position from ``order``, so a permuted squad's
+    list holds the same riders in the same places.
+    """
+    riders = _team_of(problem).riders
+    same = [next(j for j, o in enumerate(riders) if (o.rider, o.bike) == (r.rider, r.bike))
+            for r in riders]  # fmt: skip
+    seen, out = set(), []
+    for places in itertools.permutations(range(len(order))):
+        moved = tuple(order[k] for k in places)
+        key = tuple(same[i] for i in moved)
+        if key not in seen:
+            seen.add(key)
+            out.append(moved)
+    return out

@@ -19,7 +19,7 @@ import numpy as np
 from pacing._arguments import check_type
 from pacing.optimal.collocation import Collocation
 from pacing.optimal.ocp import OptimalControlProblem
-from pacing.optimal.optimizer import IpoptSettings, PacingOptimizer
+from pacing.optimal.optimizer import WARM_START_OPTIONS, IpoptSettings, PacingOptimizer
 from pacing.optimal.optimum import OptimalPacing
 from pacing.problem import Problem, TurnPlan, check_problem
 from pacing.team.result import TeamPacing, team_pacing
@@ -35,6 +35,20 @@ orders the KKT matrix by AMD, which its default ordering solved more slowly (mea
 built-in squad's default plan, benchmarks/README.md). The tolerance is 1e-6, not one rider's
 1e-8: the built-in squad's search found the same plans and the same finish to 0.1 ms, in
 four fifths of the time (20.8 s against 25.6 s)."""
+
+TEAM_WARM_START_OPTIONS: dict[str, str | float] = {
+    **WARM_START_OPTIONS,
+    "mu_init": 1e-6,
+    "warm_start_bound_push": 1e-5,
+    "warm_start_slack_bound_push": 1e-5,
+    "warm_start_mult_bound_push": 1e-5,
+}
+"""IPOPT's options for a team's warm start from a neighbouring plan's primal-dual solution:
+a barrier of 1e-6 with the point and multipliers pushed 1e-5 inside their bounds. Measured
+on the built-in squad's default plan's neighbours (benchmarks/README.md): a split of the
+last turn 15 iterations where the statement's guess took 61, a change moved 30 (37), a
+segment given to another turn 37 (96); one rider's push of 1e-9 (:data:`pacing.optimal.
+optimizer.WARM_START_OPTIONS`) took 48-187, a barrier of 1e-3 or 1e-4 80-275."""
 
 PULL_OFF_GUESS_M = 3000.0
 """Where :func:`default_plan` lets the fourth rider pull off [m] (squads do it at 2.5-3.3 km)."""
@@ -97,6 +111,8 @@ class TeamOptimizer(PacingOptimizer):
     models, event and track) costs about twice what expanding the NLP for the VM does
     (15-19 s), but once: the compiled NLP then builds in a tenth of a second at every run, and
     solves a little faster."""
+    WARM_START_OPTIONS = TEAM_WARM_START_OPTIONS
+    """IPOPT's options for a warm start (:data:`TEAM_WARM_START_OPTIONS`)."""
 
     def __init__(
         self,
@@ -168,11 +184,10 @@ class TeamOptimizer(PacingOptimizer):
             problem solved).
         warm_start : bool
             Start from the previous solution (or ``start``) with its multipliers and
-            :data:`pacing.optimal.optimizer.WARM_START_OPTIONS`. By default every solve starts
-            from the statement's guess: measured on the built-in squad (its default plan in the
-            file's order), that took 42 iterations where a warm start from a neighbouring
-            plan's optimum took 80-100 (with or without its multipliers;
-            benchmarks/README.md).
+            :attr:`WARM_START_OPTIONS`. By default a solve starts from the statement's guess;
+            the search warm-starts a plan from a neighbouring solved plan
+            (:data:`pacing.team.search.WARM_WITHIN`), which from a far one took more
+            iterations than the guess (benchmarks/README.md).
         start : TeamPacing, optional
             A solution of this squad to start from (its point, and with ``warm_start`` its
             multipliers).

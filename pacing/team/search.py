@@ -49,6 +49,7 @@ from pacing.optimal.collocation import Collocation
 from pacing.optimal.optimizer import IpoptSettings
 from pacing.problem import Problem, TurnPlan, check_problem
 from pacing.team.moves import (
+    _distinct_orders,
     change_moves,
     combined,
     end_moves,
@@ -93,6 +94,12 @@ PATIENCE = 2
 learns from every solve: each candidate is ranked from the solved plan nearest it)."""
 WITHIN_S = 0.1
 """A move is re-solved only if its first-order time is within this of the best [s]."""
+WARM_WITHIN = 20.0
+"""A plan is warm-started from the nearest solved plan (its primal-dual solution,
+:attr:`pacing.team.optimizer.TeamOptimizer.WARM_START_OPTIONS`) if their parameter values
+differ by at most this in sum (a change moved: about 5; a segment given to another turn,
+the pull-off dropped, a split with a merge: 12-15; a regular plan of another length: 75);
+farther plans start from the statement's guess (benchmarks/README.md)."""
 LATER_SOLVES = {"starts": 24, "turns": 10, "orders": 2}
 """Solves a search has typically left after each step begins (the built-in squad's, measured:
 benchmarks/README.md): the time left in :class:`SearchProgress` is estimated from them."""
@@ -167,6 +174,10 @@ class _Search:
         self._points: list[np.ndarray] = []  # each converged ride's plan values
         self._slopes: list[np.ndarray] = []  # and dT/dp of them
         self._times: list[float] = []
+        self._rides: list[TeamPacing] = []  # and the rides, to warm-start from
+        self.warm = True
+        """Warm-start each plan from the nearest solved one within :data:`WARM_WITHIN`."""
+        pool.prepares_warm_start = True
 
     @property
     def leader(self) -> TeamPacing:
@@ -199,18 +210,27 @@ class _Search:
         done = {p for p, _ in self.tried}
         return [p for p in dict.fromkeys(q for q in plans if q is not None) if p not in done]
 
-    def solve(self, plans: list[TurnPlan]) -> bool:
+    def solve(
+        self, plans: list[TurnPlan], spare: Callable[[], list[TurnPlan]] | None = None
+    ) -> bool:
         """Solve the ``plans`` not tried yet, at once; True if one is faster than the best.
 
-        The fastest is then kept as :attr:`best`. Every solve starts from the statement's
-        guess, which took fewer iterations than a warm start from the last plan
-        (:meth:`TeamOptimizer.solve`).
+        A batch of fewer than :attr:`batch` plans is filled from ``spare()`` (the plans the
+        search would solve next if these find nothing faster, best first), so that every
+        worker solves.
+        Each plan starts from the nearest solved plan (:meth:`start_for`). The fastest is
+        then kept as :attr:`best`.
         """
-        new = self.untried(plans)[: max(0, self.budget - len(self.tried))]
+        room = max(0, self.budget - len(self.tried))
+        new = self.untried(plans)[:room]
         if not new:
             return False
+        if spare is not None and len(new) < min(self.batch, room):
+            extra = [q for q in self.untried(spare()) if q not in new]
+            new += extra[: min(self.batch, room) - len(new)]
         found, before = False, self.best_s
-        for plan, ride in zip(new, self.pool.solve(new), strict=True):
+        starts = [self.start_for(plan) for plan in new]
+        for plan, ride in zip(new, self.pool.solve(new, starts), strict=True):
             self.last = ride
             finish = ride.finish_time_s if ride.success else None
             self.tried.append((plan, math.nan if finish is None else finish))
@@ -219,12 +239,21 @@ class _Search:
             self._points.append(self._values(plan))
             self._slopes.append(-np.asarray(ride.raw["lam_p"], dtype=float)[self._first :])
             self._times.append(finish)
+            self._rides.append(ride)
             if finish < self.best_s:
                 self.best, self.best_s = ride, finish
                 found = finish < before - MIN_GAIN_S
         self.batches += 1
         self.report()
         return found
+
+    def start_for(self, plan: TurnPlan) -> TeamPacing | None:
+        """The solved ride nearest ``plan`` within :data:`WARM_WITHIN`, else None (a cold start)."""
+        if not self.warm or not self._points:
+            return None
+        distance = np.abs(self._values(plan) - np.array(self._points)).sum(axis=1)
+        near = int(np.argmin(distance))
+        return self._rides[near] if distance[near] <= WARM_WITHIN else None
 
     def _values(self, plan: TurnPlan) -> np.ndarray:
         return self.optimizer.layout.plan_values(self._team, plan)
@@ -298,39 +327,28 @@ class _Search:
                 plans = self.ranked(small, WITHIN_S)[: self.batch]
                 if not plans:
                     break
-                failed = 0 if self.solve(plans) else failed + 1
+                # filled with the moves tried next if these find nothing faster
+                found = self.solve(plans, spare=lambda kinds=large: self._kicks(kinds))
+                failed = 0 if found else failed + 1
                 small, large = self.moves()
             if not self._kick(large):
                 return
 
+    def _kicks(self, large: list[list[TurnPlan]]) -> list[TurnPlan]:
+        """The best-ranked of each kind of ``large`` in turn, then the second best, ..."""
+        kinds = [self.ranked(kind, WITHIN_S) for kind in large]
+        return [q for row in itertools.zip_longest(*kinds) for q in row if q is not None]
+
     def _kick(self, large: list[list[TurnPlan]]) -> bool:
         """Up to :data:`PATIENCE` batches of the best of each kind of ``large`` in turn."""
-        kinds = [self.ranked(kind, WITHIN_S) for kind in large]
-        plans = [q for row in itertools.zip_longest(*kinds) for q in row if q is not None]
+        plans = self._kicks(large)
         for k in range(0, PATIENCE * self.batch, self.batch):
-            if plans[k : k + self.batch] and self.solve(plans[k : k + self.batch]):
+            later = plans[k + self.batch :]
+            if plans[k : k + self.batch] and self.solve(
+                plans[k : k + self.batch], spare=lambda rest=later: rest
+            ):
                 return True
         return False
-
-
-def _distinct_orders(problem: Problem, order: tuple[int, ...]) -> list[tuple[int, ...]]:
-    """``order`` and every other order of the riders that is another race.
-
-    Orders that only swap riders of the same values (four copies of one rider, say) are the
-    same race, and are left out. Listed by position from ``order``, so a permuted squad's
-    list holds the same riders in the same places.
-    """
-    riders = _team_of(problem).riders
-    same = [next(j for j, o in enumerate(riders) if (o.rider, o.bike) == (r.rider, r.bike))
-            for r in riders]  # fmt: skip
-    seen, out = set(), []
-    for places in itertools.permutations(range(len(order))):
-        moved = tuple(order[k] for k in places)
-        key = tuple(same[i] for i in moved)
-        if key not in seen:
-            seen.add(key)
-            out.append(moved)
-    return out
 
 
 def _orders(optimizer: TeamOptimizer, ride: TeamPacing, count: int) -> list[TurnPlan]:
@@ -353,9 +371,13 @@ def _starts(search: _Search, first: TurnPlan) -> None:
     search.solve([first, *seeds])
     if search.best is None:
         return
+
+    def turns() -> list[TurnPlan]:  # step 2's first batch, if this finds nothing faster
+        return search.ranked(search.moves()[0], WITHIN_S)
+
     while len(search.tried) < search.budget:
         plans = search.ranked(shape_moves(search.leader.plan, segments), WITHIN_S)
-        if not plans or not search.solve(plans[: search.batch]):
+        if not plans or not search.solve(plans[: search.batch], spare=turns):
             return
 
 

@@ -26,9 +26,16 @@ _FORKED: list[tuple[TeamOptimizer, Problem | None]] = []
 """The optimiser a forked worker solves with (the parent's, copied), and the problem."""
 
 
-def _solve_forked(plan: TurnPlan) -> TeamPacing:
+def _solve_forked(task: tuple[TurnPlan, TeamPacing | None]) -> TeamPacing:
     optimizer, problem = _FORKED[0]
-    return optimizer.solve(problem, plan=plan)
+    return _solve(optimizer, problem, *task)
+
+
+def _solve(
+    optimizer: TeamOptimizer, problem: Problem | None, plan: TurnPlan, start: TeamPacing | None
+) -> TeamPacing:
+    """``plan``'s ride, warm-started from ``start``'s primal-dual solution if there is one."""
+    return optimizer.solve(problem, plan=plan, start=start, warm_start=start is not None)
 
 
 def _can_fork() -> bool:
@@ -63,6 +70,8 @@ class Workers:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self._pool: Any = None
         self._failed = False
+        self.prepares_warm_start = False
+        """Build the warm-start solver before forking (set by a search that warm-starts)."""
 
     def __enter__(self) -> Workers:
         return self
@@ -78,17 +87,27 @@ class Workers:
             self._pool = None
             _FORKED.clear()
 
-    def solve(self, plans: list[TurnPlan]) -> list[TeamPacing]:
-        """The rides of ``plans``, in their order."""
+    def solve(
+        self, plans: list[TurnPlan], starts: list[TeamPacing | None] | None = None
+    ) -> list[TeamPacing]:
+        """The rides of ``plans``, in their order.
+
+        ``starts``: for each plan a solved ride of this squad to warm-start from (its point
+        and multipliers, :attr:`TeamOptimizer.WARM_START_OPTIONS`), or None for the
+        statement's guess (default: every plan from the guess).
+        """
+        tasks = list(zip(plans, starts or [None] * len(plans), strict=True))
         pool = self._open() if len(plans) > 1 else None
         if pool is None:
-            return [self.optimizer.solve(self.problem, plan=plan) for plan in plans]
-        return pool.map(_solve_forked, plans, chunksize=1)
+            return [_solve(self.optimizer, self.problem, *task) for task in tasks]
+        return pool.map(_solve_forked, tasks, chunksize=1)
 
     def _open(self):
         """The pool, forked on first use; None where it cannot be."""
         if self._pool is not None or self._failed or self.workers < 2 or not _can_fork():
             return self._pool
+        if self.prepares_warm_start:  # so that every worker has it
+            self.optimizer.prepare_warm_start()
         _FORKED[:] = [(self.optimizer, self.problem)]
         context = multiprocessing.get_context("fork")
         try:

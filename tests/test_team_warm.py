@@ -1,0 +1,57 @@
+"""The team search's warm starts and its batches (issue 29, item 4; issue 23, item 7)."""
+
+import pytest
+
+import pacing
+from pacing.optimal.collocation import Collocation
+from pacing.optimal.optimizer import IpoptSettings
+from pacing.team.moves import change_moves, end_moves
+from pacing.team.optimizer import TeamOptimizer, default_plan
+from pacing.team.search import BATCH, optimize_team
+from pacing.team.workers import Workers
+
+FAST = IpoptSettings(pivot_order="amd", compile="no", expand=True)  # as test_team_search's
+MESH = Collocation(intervals=16)
+
+
+@pytest.fixture(scope="module")
+def short():
+    problem = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
+    optimizer = TeamOptimizer(problem, MESH, solver=FAST)
+    return problem, optimizer, optimizer.solve(plan=default_plan(problem))
+
+
+def test_a_warm_start_from_a_neighbour_finds_the_cold_start_s_finish(short):
+    _, optimizer, ride = short
+    for plan in (change_moves(ride.plan)[1][2], end_moves(ride.plan)[0]):
+        cold = optimizer.solve(plan=plan)
+        warm = optimizer.solve(plan=plan, start=ride, warm_start=True)
+        assert cold.success and warm.success
+        # 1e-6 s: both converged to IPOPT's tolerance (1e-6) on the same NLP
+        assert warm.finish_time_s == pytest.approx(cold.finish_time_s, abs=1e-6)
+
+
+def test_warm_started_plans_solved_at_once_are_those_solved_one_after_another(short):
+    _, optimizer, ride = short
+    plans = [change_moves(ride.plan)[0][2], end_moves(ride.plan)[0]]
+    rides = {}
+    for workers in (2, 1):
+        with Workers(optimizer, workers) as pool:
+            pool.prepares_warm_start = True
+            rides[workers] = pool.solve(plans, [ride, None])
+    assert [r.plan for r in rides[2]] == plans
+    assert [r.finish_time_s for r in rides[2]] == [r.finish_time_s for r in rides[1]]
+
+
+def test_every_batch_of_the_search_fills_both_workers(short):
+    problem, optimizer, _ = short
+    reports = []
+    search = optimize_team(problem, optimizer=optimizer, workers=2, progress=reports.append)
+    solved = [r.solved for r in reports]
+    sizes = [b - a for a, b in zip([0, *solved[:-2]], solved[:-1], strict=True)]
+    assert len(sizes) == search.batches and sum(sizes) == search.solves
+    # the first batch: the first plan and the three regular seeds; then two a batch (a short
+    # batch is filled with the plans the search would solve next), but the search's last
+    # batch may hold what is left of its budget or of the plans to try
+    assert sizes[0] == 4
+    assert all(size == BATCH for size in sizes[1:-1]), sizes
