@@ -42,6 +42,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
@@ -94,12 +95,16 @@ PATIENCE = 2
 learns from every solve: each candidate is ranked from the solved plan nearest it)."""
 WITHIN_S = 0.1
 """A move is re-solved only if its first-order time is within this of the best [s]."""
-WARM_WITHIN = 20.0
-"""A plan is warm-started from the nearest solved plan (its primal-dual solution,
-:attr:`pacing.team.optimizer.TeamOptimizer.WARM_START_OPTIONS`) if their parameter values
-differ by at most this in sum (a change moved: about 5; a segment given to another turn,
-the pull-off dropped, a split with a merge: 12-15; a regular plan of another length: 75);
-farther plans start from the statement's guess (benchmarks/README.md)."""
+WARM_WITHIN: float | None = None
+"""A plan whose parameter values differ from a solved plan's by at most this in sum is
+warm-started from the nearest one's primal-dual solution
+(:attr:`pacing.team.optimizer.TeamOptimizer.WARM_START_OPTIONS`); None: every plan starts
+from the statement's guess. Off: measured on the built-in squad (benchmarks/README.md),
+near the default plan a warm start took 15-37 iterations where the guess took 37-96, but
+in the search, with 20 (a change moved differs by about 5, a segment given to another
+turn or a split with a merge by 12-15, a regular plan of another length by 75), the
+warm-started moves near the best plans took 160-241 iterations where the guess took 35-60:
+the same plans and the same 233.728 s in 1.7 times the CPU."""
 LATER_SOLVES = {"starts": 24, "turns": 10, "orders": 2}
 """Solves a search has typically left after each step begins (the built-in squad's, measured:
 benchmarks/README.md): the time left in :class:`SearchProgress` is estimated from them."""
@@ -175,9 +180,7 @@ class _Search:
         self._slopes: list[np.ndarray] = []  # and dT/dp of them
         self._times: list[float] = []
         self._rides: list[TeamPacing] = []  # and the rides, to warm-start from
-        self.warm = True
-        """Warm-start each plan from the nearest solved one within :data:`WARM_WITHIN`."""
-        pool.prepares_warm_start = True
+        pool.prepares_warm_start = WARM_WITHIN is not None
 
     @property
     def leader(self) -> TeamPacing:
@@ -217,9 +220,8 @@ class _Search:
 
         A batch of fewer than :attr:`batch` plans is filled from ``spare()`` (the plans the
         search would solve next if these find nothing faster, best first), so that every
-        worker solves.
-        Each plan starts from the nearest solved plan (:meth:`start_for`). The fastest is
-        then kept as :attr:`best`.
+        worker solves. Each plan starts as :meth:`start_for` says; the fastest is then kept
+        as :attr:`best`.
         """
         room = max(0, self.budget - len(self.tried))
         new = self.untried(plans)[:room]
@@ -249,7 +251,7 @@ class _Search:
 
     def start_for(self, plan: TurnPlan) -> TeamPacing | None:
         """The solved ride nearest ``plan`` within :data:`WARM_WITHIN`, else None (a cold start)."""
-        if not self.warm or not self._points:
+        if WARM_WITHIN is None or not self._points:
             return None
         distance = np.abs(self._values(plan) - np.array(self._points)).sum(axis=1)
         near = int(np.argmin(distance))
@@ -328,7 +330,7 @@ class _Search:
                 if not plans:
                     break
                 # filled with the moves tried next if these find nothing faster
-                found = self.solve(plans, spare=lambda kinds=large: self._kicks(kinds))
+                found = self.solve(plans, spare=partial(self._kicks, large))
                 failed = 0 if found else failed + 1
                 small, large = self.moves()
             if not self._kick(large):
@@ -343,10 +345,8 @@ class _Search:
         """Up to :data:`PATIENCE` batches of the best of each kind of ``large`` in turn."""
         plans = self._kicks(large)
         for k in range(0, PATIENCE * self.batch, self.batch):
-            later = plans[k + self.batch :]
-            if plans[k : k + self.batch] and self.solve(
-                plans[k : k + self.batch], spare=lambda rest=later: rest
-            ):
+            later: partial[list[TurnPlan]] = partial(list, plans[k + self.batch :])
+            if plans[k : k + self.batch] and self.solve(plans[k : k + self.batch], spare=later):
                 return True
         return False
 
