@@ -182,6 +182,9 @@ class PacingOptimizer:
     AUTO_COMPILES = False
     """Whether ``IpoptSettings(compile="auto")`` compiles every cache miss: not for one rider,
     whose NLP is compiled by its size (:func:`pacing.optimal.nlp_cache.compiles_at_once`)."""
+    WARM_START_OPTIONS: dict[str, str | float] = WARM_START_OPTIONS
+    """IPOPT's options for a warm start (:data:`WARM_START_OPTIONS` unless a subclass
+    tunes them for its NLP)."""
 
     def __init__(
         self,
@@ -287,15 +290,23 @@ class PacingOptimizer:
 
     @property
     def _warm_solver(self) -> ca.Function:
-        """IPOPT with :data:`WARM_START_OPTIONS`, built on first use.
+        """IPOPT with the class's :attr:`WARM_START_OPTIONS`, built on first use.
 
+        Its barrier starts at :attr:`IpoptSettings.warm_mu_init` (a sweep's smaller one, say).
         It costs as much to build as the cold solver (about 2 s for the hour's NLP).
         """
         if self._warm is None:
-            options = solver_options(self.settings.options(warm=True), self.library)
+            settings = self.settings.options(warm=True)
+            tuned = {k: v for k, v in self.WARM_START_OPTIONS.items() if k != "mu_init"}
+            settings["ipopt"].update(tuned)
+            options = solver_options(settings, self.library)
             nlp = self.library or self.transcription.nlp
             self._warm = ca.nlpsol("pacing_warm", "ipopt", nlp, options)
         return self._warm
+
+    def prepare_warm_start(self) -> None:
+        """Build the warm-start solver now (before forking workers that warm-start, say)."""
+        self._warm_solver  # noqa: B018 (built on first use)
 
     def state(self, problem: Problem) -> OptimalControlProblem:
         """The optimal-control statement this optimiser solves, for ``problem``."""
