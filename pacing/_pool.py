@@ -73,7 +73,7 @@ def _unguarded_line() -> tuple[str, int] | None:
         frame = frame.f_back  # type: ignore[assignment]  # f_back is None at the bottom
     if frame is None:
         return None
-    try:  # the script's source as tracebacks and warnings read it (no file of the user's)
+    try:  # the script's source, as tracebacks read it (linecache): only where workers spawn
         tree = ast.parse("".join(linecache.getlines(path)), path)
     except (SyntaxError, ValueError):
         return None

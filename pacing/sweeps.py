@@ -23,6 +23,7 @@ the finish is the last knot's time.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import time
@@ -165,12 +166,13 @@ def _solve_one(
     power: PowerProfile | None,
     row: dict,
     compile_mode: CompileMode = "auto",
-    start: Mapping[str, np.ndarray] | None = None,
+    start: Callable[[int, int], Mapping[str, np.ndarray] | None] | None = None,
 ) -> dict[str, np.ndarray] | None:
     """Fill ``row`` with the outcome of one scenario; every failure is its status.
 
-    ``start``: the primal-dual point the solve starts from (:func:`pacing.neighbours.predicted`);
-    without one, IPOPT's cold start. Returns the solution of a successful solve.
+    ``start(nx, ng)``: the primal-dual point the solve of an NLP of that size starts from
+    (:func:`_start`); without one, IPOPT's cold start. Returns the solution of a successful
+    solve.
     """
     from pacing.simulation import simulate
 
@@ -196,6 +198,7 @@ def _optimised(problem: Problem, row: dict, compile_mode: CompileMode, start) ->
     146 ms of CPU a warm-started scenario saved).
     """
     optimizer = _optimizer_for(problem, compile_mode)
+    start = start(optimizer.solver.size1_in(0), optimizer.lbg.size) if start else None
     if start is not None:
         optimizer.warm_from(start)
     optimizer.rides = "splits_s" in row
@@ -230,6 +233,15 @@ def solve_chunk(
     return rows
 
 
+def _start(point, history, nx: int, ng: int) -> dict[str, np.ndarray] | None:
+    """A start for ``point`` from the solutions in ``history`` of ``nx`` variables, ``ng`` rows.
+
+    Only those of the same NLP: a key such as the distance or the lap changes its size.
+    """
+    same = [(p, s) for p, s in history if (s["x"].size, s["lam_g"].size) == (nx, ng)]
+    return predicted(point, same)
+
+
 def _solved_along(base, chunk, points, power, splits, compile_mode, history):
     """Rows of ``chunk``'s scenarios solved in order, and the ``(point, solution)`` solved."""
     rows, solved, history = [], [], list(history)
@@ -239,7 +251,7 @@ def _solved_along(base, chunk, points, power, splits, compile_mode, history):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                start = predicted(point, history) if power is None else None
+                start = functools.partial(_start, point, history) if power is None else None
                 solution = _solve_one(base, values, power, row, compile_mode, start)
             if solution is not None:
                 solved.append((point, solution))

@@ -4,6 +4,7 @@ A coarse NLP (a 1 km race, degree 1) as in tests/test_nlp_cache.py, in a cache d
 the test's own; the size thresholds are monkeypatched so that it counts as small or large.
 """
 
+import dataclasses
 import os
 import shutil
 
@@ -141,3 +142,17 @@ def test_a_background_compile_that_cannot_be_generated_keeps_the_vm(monkeypatch,
         optimizer = _optimizer("auto")
     assert optimizer.pending is None and optimizer.solve().timed_s == vm_finish
     assert nlp_cache.cache_entries() == []  # its build directory removed
+
+
+@NEEDS_GCC
+def test_no_background_compile_in_a_pools_worker_nor_for_a_coarse_start(monkeypatch):
+    # A pool's worker (a sweep's) is terminated, not ended, so its gcc would be orphaned;
+    # a long race's coarse start is solved once. Both solve in the VM on a miss.
+    import multiprocessing
+
+    _sizes(monkeypatch, at_once=NEVER, aside=1)
+    coarse = PacingOptimizer(PROBLEM, dataclasses.replace(COARSE, coarse=True))
+    assert coarse.pending is None and coarse.library is None
+    monkeypatch.setattr(multiprocessing.current_process(), "daemon", True, raising=False)
+    assert background.start(_optimizer("no").transcription.nlp) is None
+    assert nlp_cache.cache_entries() == []

@@ -124,3 +124,18 @@ def test_a_guarded_script_spawns_its_workers_where_it_cannot_fork(tmp_path):
     ).replace("CALL", CALL)
     done = _script(tmp_path, body)
     assert done.returncode == 0 and done.stdout.strip() == "rows 2 True", done.stderr
+
+
+def test_a_sweep_over_the_distance_starts_each_nlp_from_its_own_solutions():
+    # The distance changes the NLP's size: a start is predicted only from solutions of the
+    # same NLP, so every scenario solves (a start of another size was a broadcast error, each
+    # such row "invalid"). Each finish is the cold solve's within IPOPT's tolerance.
+    problem = load_problem()
+    grid = {"event.distance_m": [500.0, 750.0], "rider.cda_m2": [0.19, 0.2]}
+    rows = sweep(problem, grid, workers=1, as_frame=False, compile="no")
+    assert [row["status"] for row in rows] == ["Solve_Succeeded"] * 4
+    for row in rows:
+        scenario = with_value(with_value(problem, "event.distance_m", row["event.distance_m"]),
+                              "rider.cda_m2", row["rider.cda_m2"])  # fmt: skip
+        cold = PacingOptimizer(scenario, solver=None).solve()
+        assert row["finish_time_s"] == pytest.approx(cold.finish_time_s, abs=1e-3)

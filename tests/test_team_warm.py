@@ -55,3 +55,15 @@ def test_every_batch_of_the_search_fills_both_workers(short):
     # batch may hold what is left of its budget or of the plans to try
     assert sizes[0] == 4
     assert all(size == BATCH for size in sizes[1:-1]), sizes
+
+
+def test_a_long_team_race_starts_from_the_guess_not_a_coarse_mesh(short, monkeypatch):
+    # A team's statement has no coarse mesh: a cold solve of a team race longer than a long
+    # single rider's race (pacing.optimal.warm.COARSE_START_FROM_M) starts from its guess.
+    from pacing.optimal import warm
+
+    _, optimizer, ride = short
+    monkeypatch.setattr(warm, "COARSE_START_FROM_M", 500.0)  # as if the 2 km were long
+    again = optimizer.solve(plan=ride.plan, warm_start=False)
+    assert again.success
+    assert again.finish_time_s == pytest.approx(ride.finish_time_s, abs=1e-6)

@@ -102,3 +102,28 @@ def test_which_solves_start_coarse(monkeypatch):
     assert not warm.starts_coarse(time_limited(minute, Collocation(intervals=40)), Collocation())
     monkeypatch.setattr(warm, "COARSE_START_FROM_M", 2000.0)
     assert not warm.starts_coarse(kilo, Collocation(intervals=40))
+
+
+def test_a_per_point_block_carried_between_meshes_keeps_a_linear_density():
+    # Each interval's block holds point r's rows stacked (row s of point r at s + rows * r),
+    # as the transcription's residuals, path rows and XC multipliers are. A density linear in
+    # the independent variable, times the interval's length, is carried exactly between two
+    # meshes at every point inside the coarse one's range (np.interp is exact on a line).
+    from pacing.optimal.warm import _carry_points
+
+    rows, tau = 3, np.array([0.155051, 0.644949, 1.0])  # Radau degree 3's points
+    coarse, fine = np.linspace(0.0, 12.0, 4), np.linspace(0.0, 12.0, 13)
+    points = [k[None, :-1] + tau[:, None] * np.diff(k)[None, :] for k in (coarse, fine)]
+    slopes = np.array([1.0, -2.0, 0.5])
+
+    def block(pts, h):
+        values = slopes[:, None, None] * pts[None, :, :] + 7.0  # (rows, d, n)
+        return (values * h[None, None, :]).reshape(rows * tau.size, -1, order="F")
+
+    hc, hf = np.diff(coarse), np.diff(fine)
+    carried = _carry_points(block(points[0], hc), rows, 3, points[0], points[1], hc, hf)
+    inside = (points[1] >= points[0][:, :1]) & (points[1] <= points[0][:, -1:])  # (d, n)
+    expected = block(points[1], hf).reshape(rows, tau.size, -1, order="F")
+    got = carried.reshape(rows, tau.size, -1, order="F")
+    assert inside.sum() > 20
+    np.testing.assert_allclose(got[:, inside], expected[:, inside], rtol=0, atol=1e-12)

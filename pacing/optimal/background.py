@@ -11,13 +11,18 @@ with its checksum). The next solve in the process (:meth:`PendingLibrary.library
 next command load it from the cache.
 
 The thread is not a daemon: a process that ends while gcc runs waits for it, so a library is
-stored whole or not at all (a Ctrl-C stops gcc too: nothing is stored and the build's
-temporary directory is removed). A failed compile is told once, at the next solve's pick-up,
-and the process compiles no more (:func:`pacing.optimal.nlp_cache.compile_unavailable`).
+stored whole or not at all. A Ctrl-C at the terminal reaches gcc too (the signal goes to the
+whole process group) and nothing is stored; a command interrupted so ends at once
+(``os._exit``), which may leave the build's temporary directory and its lock behind: the
+next compile of that NLP takes the lock over, with a warning. A pool's worker (a sweep's)
+compiles nothing in the background: it is terminated, not ended. A failed compile is told
+once, at the next solve's pick-up, and the process compiles no more
+(:func:`pacing.optimal.nlp_cache.compile_unavailable`).
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import shutil
 import tempfile
@@ -118,6 +123,8 @@ def start(
     """
     if int(nlp["x"].numel()) < BACKGROUND_COMPILE_VARIABLES:
         return None
+    if multiprocessing.current_process().daemon:
+        return None  # a pool's worker is terminated, not ended: its gcc would be orphaned
     compiler = nlp_cache._compiler()
     if compiler is None or nlp_cache.compile_unavailable() or nlp_cache.compiles_at_once(nlp):
         return None

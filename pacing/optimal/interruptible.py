@@ -20,11 +20,11 @@ def _interrupts() -> Iterator[list[int]]:
     """Record a Ctrl-C (SIGINT) during a solve, and still let CasADi stop for it.
 
     CasADi turns the KeyboardInterrupt it sees into an IPOPT status
-    (:data:`INTERRUPTED`), so the caller could not tell it from a failed solve. In the main
-    thread, while the block runs, SIGINT is recorded in the yielded list, passed on to the
-    previous handler if it is a Python function, and raised as KeyboardInterrupt (which makes
-    CasADi stop iterating); the previous handler is restored afterwards. Elsewhere (signals
-    reach the main thread only) nothing changes.
+    (:data:`pacing.optimal.optimizer.INTERRUPTED`), so the caller could not tell it from a
+    failed solve. In the main thread, while the block runs, SIGINT is recorded in the yielded
+    list, passed on to the previous handler if it is a Python function, and raised as
+    KeyboardInterrupt (which makes CasADi stop iterating); the previous handler is restored
+    afterwards. Elsewhere (signals reach the main thread only) nothing changes.
     """
     received: list[int] = []
     if threading.current_thread() is not threading.main_thread():

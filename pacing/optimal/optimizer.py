@@ -182,6 +182,8 @@ class PacingOptimizer:
     AUTO_COMPILES = False
     """Whether ``IpoptSettings(compile="auto")`` compiles every cache miss: not for one rider,
     whose NLP is compiled by its size (:func:`pacing.optimal.nlp_cache.compiles_at_once`)."""
+    COARSE_START = True
+    """Whether a long race's cold solve may start from its coarse optimum (:mod:`.warm`)."""
     WARM_START_OPTIONS: dict[str, str | float] = WARM_START_OPTIONS
     """IPOPT's options for a warm start (:data:`WARM_START_OPTIONS` unless a subclass
     tunes them for its NLP)."""
@@ -250,9 +252,9 @@ class PacingOptimizer:
             derivatives=self.transcription.derivative_nlp,
         )
         """The compiled library the NLP is evaluated with, or None (CasADi's VM)."""
-        self.pending: background.PendingLibrary | None = None
-        """A compile under way while the VM solves (:mod:`pacing.optimal.background`)."""
-        if self.library is None and self.settings.compile == "auto" and not self.AUTO_COMPILES:
+        self.pending: background.PendingLibrary | None = None  # a compile beside the VM's
+        auto = self.settings.compile == "auto" and not (self.AUTO_COMPILES or self.method.coarse)
+        if self.library is None and auto:  # (a coarse start's NLP is solved once: not compiled)
             self.pending = background.start(nlp, self.transcription.derivative_nlp)
         self._use(self.library)
         self.lbg, self.ubg = self.transcription.lbg, self.transcription.ubg
@@ -419,9 +421,9 @@ class PacingOptimizer:
             args["lam_x0"] = self._previous["lam_x"]
             args["lam_g0"] = self._previous["lam_g"]
             return self._warm_solver, 0
-        carried = (
-            warm.coarse_start(self, problem) if warm.starts_coarse(statement, self.method) else None
-        )
+        coarse = self.COARSE_START and self.settings.warm_mu_init == WARM_START_OPTIONS["mu_init"]
+        coarse = coarse and warm.starts_coarse(statement, self.method)
+        carried = warm.coarse_start(self, problem) if coarse else None
         if carried is None:
             args["x0"] = np.clip(self.transcription.initial_guess(statement), lbx, ubx)
             return self.solver, 0

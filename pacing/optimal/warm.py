@@ -127,7 +127,7 @@ def _along(sigma_from: np.ndarray, values: np.ndarray, sigma_to: np.ndarray) -> 
 
 def _per_point(values, rows: int, d: int, n: int) -> np.ndarray:
     """A (rows * d, n) block (point r's rows stacked in order) as (rows, d, n)."""
-    return np.asarray(values).reshape(d, rows, n, order="F").transpose(1, 0, 2)
+    return np.asarray(values).reshape(rows, d, n, order="F")
 
 
 def _carry_points(block, rows, d, src_points, dst_points, src_h, dst_h) -> np.ndarray:
@@ -137,7 +137,7 @@ def _carry_points(block, rows, d, src_points, dst_points, src_h, dst_h) -> np.nd
     out = np.empty((rows, d, n_dst))
     for r in range(d):
         out[:, r, :] = _along(src_points[r], per[:, r, :], dst_points[r]) * dst_h[None, :]
-    return out.transpose(1, 0, 2).reshape(rows * d, n_dst, order="F")
+    return out.reshape(rows * d, n_dst, order="F")
 
 
 def _blocks(layout, vector) -> dict[str, np.ndarray]:

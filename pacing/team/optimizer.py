@@ -111,6 +111,8 @@ class TeamOptimizer(PacingOptimizer):
     models, event and track) costs about twice what expanding the NLP for the VM does
     (15-19 s), but once: the compiled NLP then builds in a tenth of a second at every run, and
     solves a little faster."""
+    COARSE_START = False
+    """A team's statement has no coarse mesh (:func:`pacing.optimal.warm.coarse_start`)."""
     WARM_START_OPTIONS = TEAM_WARM_START_OPTIONS
     """IPOPT's options for a warm start (:data:`TEAM_WARM_START_OPTIONS`)."""
 

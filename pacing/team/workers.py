@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import sys
-import threading
 import warnings
 from typing import Any
 
+from pacing._pool import can_fork as _can_fork
 from pacing._pool import quiet_worker
 from pacing.problem import Problem, TurnPlan
 from pacing.team.optimizer import TeamOptimizer
@@ -36,21 +35,6 @@ def _solve(
 ) -> TeamPacing:
     """``plan``'s ride, warm-started from ``start``'s primal-dual solution if there is one."""
     return optimizer.solve(problem, plan=plan, start=start, warm_start=start is not None)
-
-
-def _can_fork() -> bool:
-    """Whether worker processes may be forked from this one.
-
-    On Linux, when every thread but this one is a daemon (a notebook kernel's heartbeat and
-    I/O threads, say): a forked worker only solves and sends its ride back.
-    """
-    others = [t for t in threading.enumerate() if t is not threading.current_thread()]
-    return (
-        sys.platform.startswith("linux")
-        and not multiprocessing.current_process().daemon  # a pool's worker has no children
-        and threading.current_thread() is threading.main_thread()
-        and all(t.daemon for t in others)
-    )
 
 
 class Workers:
