@@ -96,12 +96,14 @@ converged step (0.00125 s) it moves the default 4 km time by 6 microseconds and 
 4 km in about 5 ms (benchmarks/README.md); smaller steps buy nothing but time."""
 
 
-LEAN_NEWTON_ITERATIONS = 1
+LEAN_NEWTON_ITERATIONS = 2
 """Newton steps on the lean (eq. 9-10, :func:`pacing.model.physics.tipping_angle`) in the RK4
 roll-out, against the optimiser's three (:data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`).
-From the point-mass guess one step leaves the lean within 1.5e-4 deg of the converged one
-and moves the default 4 km finish and every split by 0.5 microseconds (two steps: to
-round-off), for a quarter of the roll-out's time (benchmarks/README.md)."""
+From the point-mass guess two steps are three's to round-off (the 4 km finish the same to the
+bit, every split within 6e-14 s) for about a tenth of the roll-out's time. One step would
+save a quarter and move the finish by only 0.5 microseconds, but with its lean (1.5e-4 deg
+off) the wheel's speed departs from eq. 11 at the converged lean by up to 1.1e-6 m/s, which
+the virtual elevation's inversion of eq. 11 holds to 1e-10 m/s (benchmarks/README.md)."""
 
 
 class Integrator(enum.StrEnum):

@@ -2,9 +2,9 @@
 that change nothing at all.
 
 The optimiser solves eq. 9-10 with three Newton steps (``pacing.model.physics``). The
-simulator's roll-out takes one (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`): the issue's
-bound is the 4 km finish and every split within 1 microsecond of the three-step roll-out
-(measured 0.51 us). The calibration's tangent roll-out takes two
+simulator's roll-out takes fewer (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`, two): the
+issue's bound is the 4 km finish and every split within 1 microsecond of the three-step
+roll-out (one step: 0.51 us; two: round-off). The calibration's tangent roll-out takes two
 (:data:`pacing.calibration.session.LEAN_NEWTON_ITERATIONS`), which is three's to round-off.
 The roll-out's power sampled several chunks a call, and its arrays reserved for the whole
 ride, must leave every number as it was, to the bit.
@@ -48,7 +48,7 @@ def test_the_optimiser_keeps_three_newton_steps_and_the_simulator_takes_fewer():
     assert build_model(1) is not build_model()
 
 
-def test_one_newton_step_leaves_the_lean_close_to_three():
+def test_the_simulators_newton_steps_leave_the_lean_close_to_three():
     speed, radius = np.meshgrid(np.linspace(5.0, 25.0, 41), np.linspace(15.0, 60.0, 46))
     three = physics.tipping_angle(speed, 1 / radius, 1.1)
     assert np.array_equal(three, physics.tipping_angle(speed, 1 / radius, 1.1, 3))
