@@ -156,3 +156,18 @@ def test_no_background_compile_in_a_pools_worker_nor_for_a_coarse_start(monkeypa
     monkeypatch.setattr(multiprocessing.current_process(), "daemon", True, raising=False)
     assert background.start(_optimizer("no").transcription.nlp) is None
     assert nlp_cache.cache_entries() == []
+
+
+@pytest.mark.parametrize(("given", "expected"), [(None, "1"), ("3", "3")])
+def test_casadis_openblas_runs_one_thread_unless_the_environment_says_otherwise(given, expected):
+    # Its threads only spin between MUMPS's factorisations (benchmarks/README.md, "BLAS
+    # threads"); the variable must be set before CasADi loads the library, at its first IPOPT.
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    code = "import os, pacing.optimal; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == expected, out.stderr

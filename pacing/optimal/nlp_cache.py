@@ -49,8 +49,17 @@ import casadi as ca
 from pacing import _cache_files, _cache_lock, _gcc
 from pacing._cache_files import CacheEntry
 
+BLAS_THREADS = os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+"""Threads of the OpenBLAS that CasADi bundles and IPOPT's MUMPS calls: one, set before CasADi
+loads it (at its first IPOPT) unless the environment gives another number. Its threads only
+spin between MUMPS's small factorisations: the built-in hour, compiled, took 39.7 s of CPU
+for 21.8 s of wall with them and 21.3 s of CPU for 21.3 s of wall without, on 2 cores at load
+1.5 (benchmarks/README.md, "BLAS threads"), and a spinning thread takes the core a second
+worker of a sweep or a team search would solve on."""
+
 __all__ = [
     "AUTO_COMPILE_VARIABLES",
+    "BLAS_THREADS",
     "CACHE_ENV",
     "CHECKSUM_SUFFIX",
     "COMPILER_FLAGS",
