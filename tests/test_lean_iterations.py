@@ -52,10 +52,11 @@ def test_the_simulators_newton_steps_leave_the_lean_close_to_three():
     speed, radius = np.meshgrid(np.linspace(5.0, 25.0, 41), np.linspace(15.0, 60.0, 46))
     three = physics.tipping_angle(speed, 1 / radius, 1.1)
     assert np.array_equal(three, physics.tipping_angle(speed, 1 / radius, 1.1, 3))
-    one = physics.tipping_angle(speed, 1 / radius, 1.1, simulation.LEAN_NEWTON_ITERATIONS)
+    fewer = physics.tipping_angle(speed, 1 / radius, 1.1, simulation.LEAN_NEWTON_ITERATIONS)
     # Newton's error squares each step: from the point-mass guess (up to 0.05 rad off at
-    # 25 m/s on a 15 m radius, L_m = 1.1 m) one step leaves some 1e-4 rad at the worst corner.
-    assert np.max(np.abs(one - three)) < 2e-3
+    # 25 m/s on a 15 m radius, L_m = 1.1 m) one step leaves some 1e-4 rad at the worst
+    # corner, two some 1e-8 squared: round-off.
+    assert np.max(np.abs(fewer - three)) < 1e-10
     assert np.array_equal(physics.tipping_angle(speed, 0 * speed, 1.1, 1), 0 * speed + math.pi / 2)
 
 
@@ -68,8 +69,8 @@ def test_the_simulators_newton_count_moves_the_4_km_by_under_a_microsecond(four_
         assert abs(a.time_s - b.time_s) < MICROSECOND
     for a, b in zip(fast.kilometres, full.kilometres, strict=True):
         assert abs(a.time_s - b.time_s) < MICROSECOND
-    # the lean itself: the one-step model's, within 2e-4 deg of the converged lean
-    assert np.max(np.abs(fast.series["lean_deg"] - full.series["lean_deg"])) < 2e-4
+    # the lean itself: the simulator's model's, two Newton steps, three's to round-off
+    assert np.max(np.abs(fast.series["lean_deg"] - full.series["lean_deg"])) < 1e-9
 
 
 def test_a_grid_records_its_newton_count_and_its_end_record_agrees():

@@ -158,16 +158,19 @@ def test_no_background_compile_in_a_pools_worker_nor_for_a_coarse_start(monkeypa
     assert nlp_cache.cache_entries() == []
 
 
-@pytest.mark.parametrize(("given", "expected"), [(None, "1"), ("3", "3")])
+@pytest.mark.parametrize(
+    ("given", "expected"),
+    [(None, "1"), ({"OPENBLAS_NUM_THREADS": "3"}, "3"), ({"OMP_NUM_THREADS": "2"}, None)],
+)
 def test_casadis_openblas_runs_one_thread_unless_the_environment_says_otherwise(given, expected):
     # Its threads only spin between MUMPS's factorisations (benchmarks/README.md, "BLAS
     # threads"); the variable must be set before CasADi loads the library, at its first IPOPT.
     import subprocess
     import sys
 
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
-    if given is not None:
-        env["OPENBLAS_NUM_THREADS"] = given
-    code = "import os, pacing.optimal; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    names = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+    env = {k: v for k, v in os.environ.items() if k not in names}
+    env.update(given or {})
+    code = "import os, pacing.optimal; print(os.environ.get('OPENBLAS_NUM_THREADS'))"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
-    assert out.stdout.strip() == expected, out.stderr
+    assert out.stdout.strip() == str(expected), out.stderr  # OMP_NUM_THREADS alone: unset

@@ -138,4 +138,5 @@ def test_a_sweep_over_the_distance_starts_each_nlp_from_its_own_solutions():
         scenario = with_value(with_value(problem, "event.distance_m", row["event.distance_m"]),
                               "rider.cda_m2", row["rider.cda_m2"])  # fmt: skip
         cold = PacingOptimizer(scenario, solver=None).solve()
-        assert row["finish_time_s"] == pytest.approx(cold.finish_time_s, abs=1e-3)
+        # 1e-5 s: both converged to IPOPT's tolerance; a start of another size was no start
+        assert row["finish_time_s"] == pytest.approx(cold.finish_time_s, abs=1e-5)

@@ -111,10 +111,10 @@ def test_a_per_point_block_carried_between_meshes_keeps_a_linear_density():
     # meshes at every point inside the coarse one's range (np.interp is exact on a line).
     from pacing.optimal.warm import _carry_points
 
-    rows, tau = 3, np.array([0.155051, 0.644949, 1.0])  # Radau degree 3's points
+    rows, tau = 2, np.array([0.155051, 0.644949, 1.0])  # Radau degree 3's points
     coarse, fine = np.linspace(0.0, 12.0, 4), np.linspace(0.0, 12.0, 13)
     points = [k[None, :-1] + tau[:, None] * np.diff(k)[None, :] for k in (coarse, fine)]
-    slopes = np.array([1.0, -2.0, 0.5])
+    slopes = np.array([1.0, -2.0])
 
     def block(pts, h):
         values = slopes[:, None, None] * pts[None, :, :] + 7.0  # (rows, d, n)

@@ -117,9 +117,10 @@ def start(
     """Start compiling ``nlp`` in the background if it is worth it; None if not.
 
     Worth it: :data:`BACKGROUND_COMPILE_VARIABLES` or more variables (and not so many that
-    it is compiled at once), a gcc, no earlier failure in this process, no good entry in the
-    cache, and no other process building it (its build lock held: the next lookup finds
-    its library). ``derivatives`` as for :func:`pacing.optimal.nlp_cache.build_library`.
+    it is compiled at once), not a pool's worker (a daemon process), a gcc, no earlier
+    failure in this process, no good entry in the cache, and no other process building it
+    (its build lock held: the next lookup finds its library). ``derivatives`` as for
+    :func:`pacing.optimal.nlp_cache.build_library`.
     """
     if int(nlp["x"].numel()) < BACKGROUND_COMPILE_VARIABLES:
         return None

@@ -49,13 +49,19 @@ import casadi as ca
 from pacing import _cache_files, _cache_lock, _gcc
 from pacing._cache_files import CacheEntry
 
-BLAS_THREADS = os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-"""Threads of the OpenBLAS that CasADi bundles and IPOPT's MUMPS calls: one, set before CasADi
-loads it (at its first IPOPT) unless the environment gives another number. Its threads only
-spin between MUMPS's small factorisations: the built-in hour, compiled, took 39.7 s of CPU
-for 21.8 s of wall with them and 21.3 s of CPU for 21.3 s of wall without, on 2 cores at load
-1.5 (benchmarks/README.md, "BLAS threads"), and a spinning thread takes the core a second
-worker of a sweep or a team search would solve on."""
+_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+if not any(os.environ.get(name) for name in _THREAD_VARIABLES):
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+BLAS_THREADS = os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS")
+"""Threads of the OpenBLAS that CasADi bundles and IPOPT's MUMPS calls: one
+(``OPENBLAS_NUM_THREADS=1``, set when this module is imported, before pacing's first IPOPT
+loads the library), unless the environment sets ``OPENBLAS_NUM_THREADS``,
+``GOTO_NUM_THREADS`` or ``OMP_NUM_THREADS``. Its threads only spin between MUMPS's small
+factorisations: the built-in hour's warm command took 39.5 s of CPU for 21.8 s of wall with
+two and 20.7 s of CPU for 20.6 s with one, on 2 cores at load 1.4 (benchmarks/README.md,
+"The whole of issue 29's goals on a quiet machine"), and a spinning thread takes the core a
+second worker of a sweep or a team search would solve on. The variable passes to child
+processes; an IPOPT built before pacing is imported keeps the threads it started with."""
 
 __all__ = [
     "AUTO_COMPILE_VARIABLES",

@@ -97,7 +97,9 @@ class IpoptSettings:
     pivot_order : {"auto", "amd", "amf", "scotch", "pord", "metis", "qamd"}
         MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
     warm_mu_init : float
-        IPOPT's ``mu_init`` for a warm start (a sweep's: :data:`pacing.sweeps.WARM_MU_INIT`).
+        IPOPT's ``mu_init`` for a warm start (a sweep's: :data:`pacing.sweeps.WARM_MU_INIT`);
+        other than the default, a long race's cold solve starts from its guess, not from its
+        coarse optimum (:mod:`pacing.optimal.warm`, which is tuned for a barrier of 1e-6).
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
         (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one,
