@@ -97,9 +97,8 @@ class IpoptSettings:
     pivot_order : {"auto", "amd", "amf", "scotch", "pord", "metis", "qamd"}
         MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
     warm_mu_init : float
-        IPOPT's ``mu_init`` for a warm start (a sweep's: :data:`pacing.sweeps.WARM_MU_INIT`);
-        other than the default, a long race's cold solve starts from its guess, not from its
-        coarse optimum (:mod:`pacing.optimal.warm`, which is tuned for a barrier of 1e-6).
+        IPOPT's ``mu_init`` for a warm start (a sweep's: :data:`pacing.sweeps.WARM_MU_INIT`;
+        not the default: a long race's cold solve starts from its guess, not coarse).
     compile : {"auto", "yes", "no"}
         Evaluate the NLP's functions as compiled code from the on-disk cache
         (:mod:`pacing.optimal.nlp_cache`): ``"auto"`` uses a cached library if there is one,
@@ -184,8 +183,7 @@ class PacingOptimizer:
     AUTO_COMPILES = False
     """Whether ``IpoptSettings(compile="auto")`` compiles every cache miss: not for one rider,
     whose NLP is compiled by its size (:func:`pacing.optimal.nlp_cache.compiles_at_once`)."""
-    COARSE_START = True
-    """Whether a long race's cold solve may start from its coarse optimum (:mod:`.warm`)."""
+    COARSE_START = True  # whether a long race's cold solve may start coarse (:mod:`.warm`)
     WARM_START_OPTIONS: dict[str, str | float] = WARM_START_OPTIONS
     """IPOPT's options for a warm start (:data:`WARM_START_OPTIONS` unless a subclass
     tunes them for its NLP)."""
