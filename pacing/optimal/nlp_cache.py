@@ -111,17 +111,18 @@ CACHE_ENV = _cache_files.CACHE_ENV
 """Environment variable naming the cache directory (overrides the platform's place)."""
 
 COMPILER = _gcc.COMPILER
-COMPILER_FLAGS: tuple[str, ...] = ("-O1",)
-"""Flags given to gcc for the NLP's functions. ``-O1`` solves as fast as ``-O2`` (0.20 s
-both) and compiles in 60 % of the time; ``-O0`` compiles in a third of it but solves twice
-as slowly (benchmarks/README.md, "Compiled NLP")."""
+COMPILER_FLAGS: tuple[str, ...] = ("-Og",)
+"""Flags given to gcc for the NLP's functions. ``-Og`` runs them as fast as ``-O1`` and
+compiles in about half the time; ``-O0`` compiles a little faster still but runs them three
+times as slowly. Measured on the team pursuit's Jacobian: 6.6 s of gcc's CPU against 13.6 s
+at ``-O1``, one evaluation 4.4 ms against 4.2 ms (benchmarks/README.md, "gcc's -Og")."""
 
-HESSIAN_FLAGS: tuple[str, ...] = ("-O0",)
+HESSIAN_FLAGS: tuple[str, ...] = ("-Og",)
 """Flags given to gcc for the Hessian's piece (:func:`_sources`), in place of
-:data:`COMPILER_FLAGS`. Generated from the told NLP, the team pursuit's Hessian took gcc
-31-34 s of CPU at ``-O1`` (its register allocation, 12 s of it) and 5 s at ``-O0``, and
-solved the default plan's 69 iterations as fast as today's ``-O1`` Hessian of the untold NLP
-(benchmarks/README.md, "Team pursuit: the cold search")."""
+:data:`COMPILER_FLAGS`. The team pursuit's Hessian (generated from the told NLP) took gcc
+26 s of CPU at ``-O1``, 5.4 s at ``-Og`` and 3.9 s at ``-O0``; one evaluation took 5.7 ms
+at ``-O1`` and ``-Og``, 18.6 ms at ``-O0``. The 4 km's: 1.42 ms at ``-Og``, 4.00 ms at
+``-O0`` (benchmarks/README.md, "gcc's -Og")."""
 
 COMPILE_TIMEOUT_S = 900.0
 """Longest a compile may take [s] (the default NLP takes 5-9 s): past it gcc is stopped,
