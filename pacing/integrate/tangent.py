@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -180,7 +181,7 @@ def crossing_derivatives(
     dt = float(grid.t[1] - grid.t[0])
     xk, xk1 = np.vstack([grid.s[k], grid.v[k]]), np.vstack([grid.s[k + 1], grid.v[k + 1]])
     power = grid.requested
-    mapped = crossing_function(dt, grid.lean_iterations).map(targets.size)
+    mapped = _mapped_crossing(dt, grid.lean_iterations, targets.size)
     _, slope, dh_xk, dh_xk1, dh_p = (
         np.asarray(out) for out in mapped(tau, xk, xk1, power[k], power[k + 1], pv)
     )
@@ -190,3 +191,9 @@ def crossing_derivatives(
         + dh_p.T @ seeds
     )
     return (k + tau) * dt, -dt * moved / slope.reshape(-1, 1)
+
+
+@lru_cache(maxsize=8)
+def _mapped_crossing(dt: float, lean_iterations: int | None, size: int) -> ca.Function:
+    """:func:`crossing_function` mapped over ``size`` crossings, built once for a fit's calls."""
+    return crossing_function(dt, lean_iterations).map(size)
