@@ -247,10 +247,13 @@ def _power_functions(power: PowerProfile, offset: float, samples: dict | None = 
     def kept(function, kind):
         def at(t):
             t = np.asarray(t, dtype=float)
-            key = (kind, offset, t.size, float(t.flat[0]), float(t.flat[-1]), hash(t.tobytes()))
-            if key not in samples:
-                samples[key] = function(t)
-            return samples[key]
+            key = (kind, offset, t.size, float(t.flat[0]), float(t.flat[-1]))
+            known = samples.get(key)
+            if known is not None and np.array_equal(known[0], t):  # cheaper than a hash
+                return known[1]
+            values = function(t)
+            samples[key] = (t.copy(), values)
+            return values
 
         return at
 
