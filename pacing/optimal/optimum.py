@@ -269,10 +269,11 @@ def ride_quantities(
         ``banking_deg``.
     """
     dist, speed, force = values["distance_m"], values["speed_com_mps"], values["pedal_force_n"]
-    tracks = np.asarray(track.map(dist.size)(dist[None, :], pvec))
+    # called with a column a sample: the numbers of .map(n), 2-4x quicker than building it
+    tracks = np.asarray(track(dist[None, :], pvec))
     xs = np.vstack([speed, values["w_prime_balance_j"]])
     model = np.asarray(pvec).ravel()[: len(PARAMETER_NAMES)]  # a statement's own follow
-    _, vw, aux = build_model().dynamics.map(dist.size)(xs, force[None, :], tracks, model)
+    _, vw, aux = build_model().dynamics(xs, force[None, :], tracks, model)
     aux = np.asarray(aux)
 
     def named(name):

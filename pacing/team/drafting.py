@@ -52,10 +52,10 @@ def steady_powers(
         order = tuple((shift + j) % n for j in range(n))
         plan = TurnPlan(order, (layout.segments,))
         pvec = layout.vector(problem, plan)
-        tracks = np.asarray(_track_function(layout).map(points)(s[None, :], pvec))
+        tracks = np.asarray(_track_function(layout)(s[None, :], pvec))
         w = np.full((n, points), 1.0)
         power = np.asarray(
-            team_quantities(layout).map(points)(
+            team_quantities(layout)(
                 np.full((1, points), speed_mps), w, np.zeros((1, points)), tracks, pvec
             )[1]
         )

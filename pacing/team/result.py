@@ -167,9 +167,11 @@ def _segment_of(layout: TeamLayout, distance: np.ndarray) -> np.ndarray:
 
 def _rider_series(layout: TeamLayout, track, values: dict, pvec: np.ndarray) -> dict:
     """Every rider's force, power and limit at the samples of ``values``."""
-    dist, n = values["distance_m"], values["distance_m"].size
-    tracks = np.asarray(track.map(n)(dist[None, :], pvec))
-    out = team_quantities(layout).map(n)(
+    dist = values["distance_m"]
+    # a Function called with n columns evaluates column by column: the same numbers as
+    # .map(n), without building a mapped Function at each call (0.1-0.5 s for a team's)
+    tracks = np.asarray(track(dist[None, :], pvec))
+    out = team_quantities(layout)(
         values["speed_com_mps"][None, :], values["w_kj"], values["a"][None, :], tracks, pvec
     )
     force, power, p_limit, _, _, _ = (np.asarray(o) for o in out)

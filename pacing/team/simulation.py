@@ -216,7 +216,7 @@ def _schedule(problem, layout, pvec, times: np.ndarray) -> tuple[Callable, Calla
     half = problem.velodrome.lap_length_m / 2
     marks_m = half * np.arange(times.size + 1)
     s = np.linspace(0.0, marks_m[-1], int(np.ceil(marks_m[-1] / SCHEDULE_STEP_M)) + 1)
-    track = np.asarray(_track_function(layout).map(s.size)(s[None, :], pvec)).T
+    track = np.asarray(_track_function(layout)(s[None, :], pvec)).T
     kappa, stretch = track[:, 0], track[:, -1]
     height = problem.rider.com_height_m
     k = np.minimum((s // half).astype(int), times.size - 1)
