@@ -2,7 +2,7 @@
 
 - :func:`rollout_function`: :func:`pacing.integrate.step.step_function` rolled out with
   ``Function.mapaccum`` over :data:`CHUNK_S` seconds, compiled to native code when a compiler
-  is available (gcc ``-O2`` through :mod:`pacing._gcc`, stopped after
+  is available (gcc with :data:`ROLLOUT_FLAGS` through :mod:`pacing._gcc`, stopped after
   :data:`COMPILE_TIMEOUT_S`) and kept in the cache directory for later processes
   (:mod:`pacing._function_cache`: a new process loads it in milliseconds instead of
   compiling for a second or more), else run in CasADi's virtual machine;
@@ -29,6 +29,7 @@ __all__ = [
     "CHUNK_S",
     "COMPILER_FLAGS",
     "COMPILE_TIMEOUT_S",
+    "ROLLOUT_FLAGS",
     "Grid",
     "compile_function",
     "compiled_or_vm",
@@ -41,7 +42,13 @@ __all__ = [
 CHUNK_S = 20.0
 """Duration of one rollout call [s]; a simulation calls it until the distance is reached."""
 COMPILER_FLAGS: tuple[str, ...] = ("-O2",)
-"""Flags given to gcc for compiled roll-outs and sweeps."""
+"""Flags given to gcc for compiled sweeps and tangent roll-outs."""
+ROLLOUT_FLAGS: tuple[str, ...] = ("-O3", "-fno-semantic-interposition", "-fno-math-errno")
+"""Flags given to gcc for the simulator's roll-outs (:func:`rollout_function`): CasADi's
+helpers (copies, squares) called directly and inlined, not through the library's PLT, and
+no ``errno`` kept for ``sqrt``. None changes a value (no fast-math, no FMA contraction on
+x86-64: the 4 km's every state and record the same to the bit); together they take a tenth
+off the compiled roll-out (benchmarks/README.md)."""
 
 COMPILE_TIMEOUT_S = 120.0
 """Longest a compile may take [s]. A compile that takes longer is stopped and the function
@@ -112,7 +119,7 @@ def rollout_function(
     steps : int
         Steps per call.
     jit : bool
-        Compile with gcc (``-O2``), or load the library an earlier process compiled
+        Compile with gcc (:data:`ROLLOUT_FLAGS`), or load the library an earlier process compiled
         (:func:`pacing._function_cache.compiled_or_vm`). If no compiler is found or
         compilation fails, the CasADi virtual machine is used instead (a failed compile warns,
         once a process); the second value returned says which.
@@ -130,16 +137,22 @@ def rollout_function(
         lean = "" if lean_iterations is None else f"_lean{int(lean_iterations)}"
         name = f"rk4_rollout_{function_tag(dt, steps)}{lean}"
         step = step_function(dt, lean_iterations=lean_iterations)
-        _ROLLOUTS[key] = _accumulated(step, name, 3, int(steps), jit)
+        _ROLLOUTS[key] = _accumulated(step, name, 3, int(steps), jit, ROLLOUT_FLAGS)
     return _ROLLOUTS[key]
 
 
 def _accumulated(
-    step: ca.Function, name: str, power_rows: int, steps: int, jit: bool
+    step: ca.Function,
+    name: str,
+    power_rows: int,
+    steps: int,
+    jit: bool,
+    flags: tuple[str, ...] = COMPILER_FLAGS,
 ) -> tuple[ca.Function, str]:
     """``step`` accumulated over ``steps`` as ``(x0, power, p) -> (x, record)``.
 
-    Compiled when ``jit`` (falling back to CasADi's VM); returned with which of the two it is.
+    Compiled with gcc's ``flags`` when ``jit`` (falling back to CasADi's VM); returned with
+    which of the two it is.
     """
     rollout = step.mapaccum(f"{name}_map", steps)
     x0 = ca.MX.sym("x0", step.size1_in(0))
@@ -150,7 +163,7 @@ def _accumulated(
     )
     function, compiled = (
         _function_cache.compiled_or_vm(
-            wrapped, flags=COMPILER_FLAGS, timeout_s=COMPILE_TIMEOUT_S, stacklevel=4
+            wrapped, flags=flags, timeout_s=COMPILE_TIMEOUT_S, stacklevel=4
         )
         if jit
         else (wrapped, False)
@@ -228,9 +241,7 @@ def _chunks(
     """
     n_x, n_power = rollout.size1_in(0), rollout.size1_in(1)
     buffer, evaluate = rollout.buffer()
-    x0, power = np.empty(n_x), np.empty((steps, n_power))
-    for i, array in enumerate((x0, power, pv)):
-        buffer.set_arg(i, array.data)
+    buffer.set_arg(2, pv.data)
     reserved = _reserved(horizon_s, dt, steps, 8 * (n_x + len(RECORD_NAMES)))
     states = np.empty((reserved * steps + 1, n_x))
     records = np.empty((reserved * steps + 1, len(RECORD_NAMES)))
@@ -239,10 +250,11 @@ def _chunks(
     while True:
         if k0 + steps >= records.shape[0]:  # a long ride: twice the room
             states, records = (_doubled(array, k0 + 1) for array in (states, records))
+        # The start state and the power are read in place (contiguous rows, alive meanwhile).
+        buffer.set_arg(0, states[k0].data)
+        buffer.set_arg(1, sampled.chunk(k0).data)
         buffer.set_res(0, states[k0 + 1 : k0 + 1 + steps].data)
         buffer.set_res(1, records[k0 : k0 + steps].data)
-        x0[:] = states[k0]
-        power[:] = sampled.chunk(k0)
         evaluate()
         k0 += steps
         if done(states[k0], k0 * dt):
