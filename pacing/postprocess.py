@@ -358,14 +358,13 @@ def splits_of(
 
     half = lap_length / 2
     targets = half * np.arange(1, math.floor(reached / half + 1e-9) + 1)
-    splits = tuple(
-        Split(float(d), float(ts), bool(i % 2 == 1))
-        for i, (d, ts) in enumerate(zip(targets, times(targets), strict=True))
-    )
+    # Python floats from tolist(): the same doubles, without a float() per value.
+    pairs = zip(targets.tolist(), times(targets).tolist(), strict=True)
+    splits = tuple(Split(d, ts, i % 2 == 1) for i, (d, ts) in enumerate(pairs))
     km = 1000.0 * np.arange(1, math.floor(reached / 1000.0 + 1e-9) + 1)
     kilometres = tuple(
-        Split(float(d), float(ts), bool(abs(d / lap_length - round(d / lap_length)) < 1e-9))
-        for d, ts in zip(km, times(km), strict=True)
+        Split(d, ts, abs(d / lap_length - round(d / lap_length)) < 1e-9)
+        for d, ts in zip(km.tolist(), times(km).tolist(), strict=True)
     )
     return splits, kilometres
 

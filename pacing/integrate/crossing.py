@@ -11,6 +11,8 @@
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
@@ -48,20 +50,33 @@ def hermite(
     value, slope
         The interpolant at ``tau`` [unit of y] and its derivative in ``tau`` [unit of y].
     """
+    return _value(tau, h, y0, y1, m0, m1), _slope(tau, h, y0, y1, m0, m1)
+
+
+def _value(tau, h, y0, y1, m0, m1):
+    """:func:`hermite`'s value."""
     t2, t3 = tau * tau, tau * tau * tau
-    value = (
+    return (
         (2 * t3 - 3 * t2 + 1) * y0
         + (t3 - 2 * t2 + tau) * h * m0
         + (-2 * t3 + 3 * t2) * y1
         + (t3 - t2) * h * m1
     )
-    slope = (
+
+
+def _slope(tau, h, y0, y1, m0, m1):
+    """:func:`hermite`'s derivative in ``tau``."""
+    t2 = tau * tau
+    return (
         (6 * t2 - 6 * tau) * y0
         + (3 * t2 - 4 * tau + 1) * h * m0
         + (-6 * t2 + 6 * tau) * y1
         + (3 * t2 - 2 * tau) * h * m1
     )
-    return value, slope
+
+
+CROSSING_ITERATIONS = 60
+"""Most iterations :func:`hermite_crossing` takes (Newton's converges in three or four)."""
 
 
 def hermite_crossing(
@@ -77,26 +92,56 @@ def hermite_crossing(
     Newton's method kept inside a shrinking bracket (bisection when it leaves it), to
     ``1e-13`` of the target. Arguments broadcast; targets must lie in ``(s0, s1]``: the
     distances [m] to reach, the step [s], the distances [m] and wheel speeds [m/s] at its
-    ends.
+    ends. Every target takes the iterations the slowest needs (all stop together). One
+    target is solved in Python floats, the same operations on the same doubles (so the same
+    bits) without numpy's cost per call.
     """
     targets = np.asarray(targets, dtype=float)
     s0, s1 = np.asarray(s0, dtype=float), np.asarray(s1, dtype=float)
+    shape = np.broadcast_shapes(targets.shape, s0.shape, s1.shape)
+    if math.prod(shape) == 1 and shape == np.broadcast_shapes(shape, *map(np.shape, (h, m0, m1))):
+        scalars = (float(np.ravel(a)[0]) for a in (targets, h, s0, s1, m0, m1))
+        return np.full(shape, _scalar_crossing(*scalars))
     lo, hi = np.zeros_like(targets), np.ones_like(targets)
     tau = (targets - s0) / (s1 - s0)
     scale = np.maximum(np.abs(targets), 1.0)
     tolerance = 1e-13 * scale
     with np.errstate(divide="ignore", invalid="ignore"):
-        for _ in range(60):
-            value, slope = hermite(tau, h, s0, s1, m0, m1)
-            f = value - targets
+        for _ in range(CROSSING_ITERATIONS):
+            f = _value(tau, h, s0, s1, m0, m1) - targets
             if np.all(np.abs(f) <= tolerance):
                 break
             lo = np.where(f < 0, tau, lo)
             hi = np.where(f > 0, tau, hi)
-            newton = tau - f / slope
-            inside = np.isfinite(newton) & (newton > lo) & (newton < hi)
-            tau = np.where(inside, newton, 0.5 * (lo + hi))
+            newton = tau - f / _slope(tau, h, s0, s1, m0, m1)
+            # NaN and infinities fail one of the two comparisons: no isfinite needed.
+            tau = np.where((newton > lo) & (newton < hi), newton, 0.5 * (lo + hi))
     return tau
+
+
+def _scalar_crossing(target: float, h: float, s0: float, s1: float, m0: float, m1: float):
+    """:func:`hermite_crossing` of one target, in Python floats (the same bits)."""
+    lo, hi = 0.0, 1.0
+    tau = _divided(target - s0, s1 - s0)
+    tolerance = 1e-13 * max(abs(target), 1.0)
+    for _ in range(CROSSING_ITERATIONS):
+        f = _value(tau, h, s0, s1, m0, m1) - target
+        if abs(f) <= tolerance:
+            break
+        lo = tau if f < 0 else lo
+        hi = tau if f > 0 else hi
+        newton = tau - _divided(f, _slope(tau, h, s0, s1, m0, m1))
+        tau = newton if lo < newton < hi else 0.5 * (lo + hi)
+    return tau
+
+
+def _divided(a: float, b: float) -> float:
+    """``a / b`` as numpy divides doubles: infinite or NaN where ``b`` is zero."""
+    if b != 0 or b != b:
+        return a / b
+    if a == 0 or a != a:
+        return math.nan
+    return math.copysign(math.inf, a) * math.copysign(1.0, b)
 
 
 def crossings(grid: Grid, targets: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

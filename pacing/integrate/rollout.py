@@ -285,9 +285,13 @@ class _Sampled:
             n = CHUNKS_SAMPLED * self.steps
             tk = (k0 + np.arange(n)) * self.dt
             times = (tk[:, None] + np.array([0.0, self.dt / 2, self.dt])).ravel()
-            values = np.empty((n, self.values.shape[1]))
-            for function, row in self.functions:
-                values[:, row : row + 3] = function(times).reshape(n, 3)
+            if len(self.functions) == 1:  # the power alone: its own array, not copied
+                power_at, _ = self.functions[0]
+                values = np.ascontiguousarray(power_at(times), dtype=float).reshape(n, 3)
+            else:
+                values = np.empty((n, self.values.shape[1]))
+                for function, row in self.functions:
+                    values[:, row : row + 3] = function(times).reshape(n, 3)
             self.first, self.values = k0, values
         return self.values[k0 - self.first : k0 - self.first + self.steps]
 
