@@ -203,7 +203,11 @@ def main():
     rows.append(("build: RK4 step function (SX, cse), dt = 0.01 s", f"{1e3 * t_step:.0f} ms"))
     rows.append((f"build: rollout of {steps} steps, CasADi VM", f"{1e3 * t_vm:.0f} ms"))
     rows.append(
-        (f"build: same rollout JIT-compiled (gcc -O2) -> {backend}", f"{1e3 * t_jit:.0f} ms")
+        (
+            f"build: same rollout JIT-compiled (gcc {' '.join(integrate.ROLLOUT_FLAGS)}) -> "
+            f"{backend}",
+            f"{1e3 * t_jit:.0f} ms",
+        )
     )
 
     reference = simulation.simulate(problem)

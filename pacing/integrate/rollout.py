@@ -47,7 +47,7 @@ ROLLOUT_FLAGS: tuple[str, ...] = ("-O3", "-fno-semantic-interposition", "-fno-ma
 """Flags given to gcc for the simulator's roll-outs (:func:`rollout_function`): CasADi's
 helpers (copies, squares) called directly and inlined, not through the library's PLT, and
 no ``errno`` kept for ``sqrt``. None changes a value (no fast-math, no FMA contraction on
-x86-64: the 4 km's every state and record the same to the bit); together they take a tenth
+x86-64: the 4 km's every state and record the same to the bit); together they take 3-10 %
 off the compiled roll-out (benchmarks/README.md)."""
 
 COMPILE_TIMEOUT_S = 120.0
