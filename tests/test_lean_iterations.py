@@ -60,6 +60,24 @@ def test_the_simulators_newton_steps_leave_the_lean_close_to_three():
     assert np.array_equal(physics.tipping_angle(speed, 0 * speed, 1.1, 1), 0 * speed + math.pi / 2)
 
 
+def test_the_lean_with_its_sines_by_identities_is_the_lean_to_round_off():
+    speed, radius, height = np.meshgrid(
+        np.linspace(0.0, 25.0, 51), np.linspace(15.0, 60.0, 46), np.linspace(0.3, 1.1, 5)
+    )
+    kappa = 1 / radius
+    for steps in (1, 2, 3):
+        alpha, cos_alpha, sin_alpha = physics.lean_solution(speed, kappa, height, steps)
+        assert np.max(np.abs(alpha - physics.tipping_angle(speed, kappa, height, steps))) < 1e-13
+        assert np.max(np.abs(cos_alpha - np.cos(alpha))) < 1e-15
+        assert np.max(np.abs(sin_alpha - np.sin(alpha))) < 1e-15
+    converged = physics.tipping_angle(speed, kappa, height, 6)
+    alpha, _, _ = physics.lean_solution(speed, kappa, height, simulation.LEAN_NEWTON_ITERATIONS)
+    assert np.max(np.abs(alpha - converged)) < 1e-10
+    upright = physics.lean_solution(speed, 0 * speed, 1.1, 2)
+    assert np.array_equal(upright[0], 0 * speed + math.pi / 2)
+    assert np.array_equal(upright[1], 0 * speed) and np.array_equal(upright[2], 0 * speed + 1)
+
+
 def test_the_simulators_newton_count_moves_the_4_km_by_under_a_microsecond(four_km):
     fast, full = four_km
     assert abs(fast.finish_time_s - full.finish_time_s) < MICROSECOND

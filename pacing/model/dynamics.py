@@ -131,7 +131,7 @@ def w_prime_rate(
 
 
 def pedal_limits(
-    v_com: Numeric, kappa: Numeric, alpha: Numeric, p: Numeric
+    v_com: Numeric, kappa: Numeric, alpha: Numeric, p: Numeric, cos_alpha: Numeric | None = None
 ) -> tuple[Numeric, Numeric, Numeric]:
     """Cadence, pedalling power limit and force limit on a fixed gear.
 
@@ -149,18 +149,35 @@ def pedal_limits(
         Tipping angle from the horizontal [rad].
     p : casadi.SX or array
         The parameter vector (:data:`PARAMETER_NAMES`, each in its own unit).
+    cos_alpha : float, array or casadi.SX, optional
+        ``cos(alpha)`` when the caller has it (:func:`pacing.model.physics.lean_solution`).
 
     Returns
     -------
     cadence [rpm], power limit [W], force limit [N] (per unit centre-of-mass speed)
     """
     q = _named(p)
-    ratio = physics.wheel_to_com_distance_ratio(kappa, alpha, q["com_height_m"])
+    ratio = physics.wheel_to_com_distance_ratio(kappa, alpha, q["com_height_m"], cos_alpha)
     cadence = 60 * v_com * ratio / q["development_m"]
     power_limit = pedal_power_limit(cadence, q["peak_power_w"], q["optimal_cadence_rpm"])
     torque = pedal_torque_limit(cadence, q["peak_power_w"], q["optimal_cadence_rpm"])
     force_limit = torque * 2 * math.pi * ratio / q["development_m"]
     return cadence, power_limit, force_limit
+
+
+def _lean(v, kappa, com_height, lean_iterations: int | None):
+    """``(alpha, (cos(alpha), sin(alpha)))`` of the lean solve (eq. 9-10), or ``(alpha, None)``.
+
+    The optimiser's (None): :func:`pacing.model.physics.tipping_angle`, whose cosine and sine
+    each function takes itself (its NLP, derivatives and all, as it always was); a count of
+    Newton steps (the simulator's roll-outs): :func:`pacing.model.physics.lean_solution`, the
+    same steps with the sines and cosines carried by identities (the same lean to round-off,
+    a third of the roll-out's libm calls).
+    """
+    if lean_iterations is None:
+        return physics.tipping_angle(v, kappa, com_height), None
+    alpha, cos_alpha, sin_alpha = physics.lean_solution(v, kappa, com_height, lean_iterations)
+    return alpha, (cos_alpha, sin_alpha)
 
 
 def _build_dynamics(lean_iterations: int | None) -> ca.Function:
@@ -177,19 +194,20 @@ def _build_dynamics(lean_iterations: int | None) -> ca.Function:
     rho = atmosphere.air_density(
         q["pressure_pa"], q["temperature_c"], q["relative_humidity_pct"] / 100
     )
-    alpha = physics.tipping_angle(v, kappa, q["com_height_m"], lean_iterations)
-    kappa_m = physics.com_curvature(kappa, alpha, q["com_height_m"])
-    ratio = physics.wheel_to_com_distance_ratio(kappa, alpha, q["com_height_m"])
+    alpha, cos_sin = _lean(v, kappa, q["com_height_m"], lean_iterations)
+    cos_alpha = None if cos_sin is None else cos_sin[0]
+    kappa_m = physics.com_curvature(kappa, alpha, q["com_height_m"], cos_alpha)
+    ratio = physics.wheel_to_com_distance_ratio(kappa, alpha, q["com_height_m"], cos_alpha)
     camber = physics.camber_angle_deg(alpha, beta, CAMBER_SMOOTHING_DEG)
     scrub = physics.scrub_coefficient(camber, q["scrub_per_deg"])
-    normal = physics.normal_force(mass, v, kappa_m, alpha)
+    normal = physics.normal_force(mass, v, kappa_m, alpha, cos_sin)
     rolling = physics.rolling_resistance_force(normal, q["rolling_resistance"], scrub)
     drag = physics.drag_force(rho, q["cda_m2"], v)
     accel = physics.acceleration(eta * force, drag, rolling, mass)
     power = force * v
     w_dot = w_prime_rate(power, w, q["cp_w"], q["w_prime_j"])
     slip = physics.slip_ratio(v, kappa_m, beta)
-    cadence, power_limit, force_limit = pedal_limits(v, kappa, alpha, p)
+    cadence, power_limit, force_limit = pedal_limits(v, kappa, alpha, p, cos_alpha)
     aux = ca.vertcat(
         power,
         alpha,
@@ -220,8 +238,9 @@ def _build_pedal_force(lean_iterations: int | None) -> ca.Function:
     kappa = ca.SX.sym("kappa")
     p = ca.SX.sym("p", len(PARAMETERS))
     q = _named(p)
-    alpha = physics.tipping_angle(v, kappa, q["com_height_m"], lean_iterations)
-    _, power_limit, force_limit = pedal_limits(v, kappa, alpha, p)
+    alpha, cos_sin = _lean(v, kappa, q["com_height_m"], lean_iterations)
+    cos_alpha = None if cos_sin is None else cos_sin[0]
+    _, power_limit, force_limit = pedal_limits(v, kappa, alpha, p, cos_alpha)
     # Where the command exceeds the limit the limit's force applies; it is finite at rest.
     # The other branch divides by a speed that is positive whenever it is selected at rest
     # (0 W at 0 m/s), so the guard never changes a result.

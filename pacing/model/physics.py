@@ -73,10 +73,17 @@ def drag_force(air_density: Numeric, cda: Numeric, speed: Numeric) -> Numeric:
     return 0.5 * air_density * cda * speed**2
 
 
-def normal_force(mass: Numeric, speed: Numeric, com_curvature: Numeric, alpha: Numeric) -> Numeric:
+def normal_force(
+    mass: Numeric,
+    speed: Numeric,
+    com_curvature: Numeric,
+    alpha: Numeric,
+    cos_sin: tuple[Numeric, Numeric] | None = None,
+) -> Numeric:
     """Normal contact force in a bend, F_N = m v^2/r_m cos(alpha) + m g sin(alpha) (eq. 3).
 
     On a straight (``com_curvature = 0``, ``alpha = pi/2``) this is the weight (eq. 2).
+    ``cos_sin``: ``(cos(alpha), sin(alpha))`` when the caller has them (:func:`lean_solution`).
 
     Parameters
     ----------
@@ -90,7 +97,8 @@ def normal_force(mass: Numeric, speed: Numeric, com_curvature: Numeric, alpha: N
         Tipping angle from the horizontal [rad].
     """
     b = backend(speed, com_curvature, alpha)
-    return mass * speed**2 * com_curvature * b.cos(alpha) + mass * GRAVITY * b.sin(alpha)
+    cos, sin = (b.cos(alpha), b.sin(alpha)) if cos_sin is None else cos_sin
+    return mass * speed**2 * com_curvature * cos + mass * GRAVITY * sin
 
 
 def rolling_resistance_force(
@@ -185,10 +193,63 @@ def tipping_angle(
     return math.pi / 2 - lean
 
 
-def com_curvature(wheel_curvature: Numeric, alpha: Numeric, com_height: Numeric) -> Numeric:
+def lean_solution(
+    speed: Numeric, wheel_curvature: Numeric, com_height: Numeric, iterations: int | None = None
+) -> tuple[Numeric, Numeric, Numeric]:
+    """``(alpha, cos(alpha), sin(alpha))``: :func:`tipping_angle` with its sines by identities.
+
+    The same Newton steps from the same point-mass guess, but no sine or cosine is taken of
+    an iterate: those of the guess ``atan(x)`` are ``x / sqrt(1 + x^2)`` and
+    ``1 / sqrt(1 + x^2)``, and each step's are the last ones rotated by the step, whose own
+    sine and cosine are their Taylor series (:func:`_rotated`). ``alpha`` equals
+    :func:`tipping_angle`'s to round-off (below 1e-14 rad over 0-25 m/s, radii 15-60 m,
+    L_m up to 1.1 m), and its cosine and sine, which eq. 3 and eq. 10-11 need, come with it:
+    one ``atan`` (off the critical path) and a ``sqrt`` instead of ``atan`` and a ``sin`` and a
+    ``cos`` per step and of the result. The simulator's roll-out uses it
+    (:func:`pacing.model.dynamics.build_model` with a count of steps).
+    """
+    b = backend(speed, wheel_curvature, com_height)
+    centripetal = speed**2 * wheel_curvature
+    x = centripetal * (1 / GRAVITY)
+    lean = b.atan(x)
+    c = b.sqrt(1 / (1 + x * x))  # not 1 / sqrt: CasADi would fold x * (1 / r) into x / r
+    s = x * c
+    tilt = com_height * wheel_curvature
+    for _ in range(LEAN_NEWTON_ITERATIONS if iterations is None else iterations):
+        residual = GRAVITY * s * (1 - tilt * s) - centripetal * c
+        slope = GRAVITY * c * (1 - 2 * tilt * s) + centripetal * s
+        step = residual / slope
+        lean = lean - step
+        s, c = _rotated(s, c, step)
+    return math.pi / 2 - lean, s, c
+
+
+def _rotated(s: Numeric, c: Numeric, d: Numeric) -> tuple[Numeric, Numeric]:
+    """``(sin(a - d), cos(a - d))`` from ``s = sin(a)``, ``c = cos(a)`` and a small ``d``.
+
+    ``sin(d)`` to ``d^9`` and ``cos(d)`` to ``d^10``: the terms left out are below 1e-19 for
+    ``|d| < 0.05``, the most a Newton step of :func:`lean_solution` moves the lean where
+    ``L_m kappa < 0.12`` (every velodrome: the first step is ``L_m kappa sin^2 cos`` of
+    the guess, over ``1 - 2 L_m kappa sin cos^2``, so at most ``0.385 L_m kappa / (1 -
+    0.77 L_m kappa)``), and below 2e-17 for ``|d| < 0.15``. Multiplications by constants
+    only, in pairs of powers (no division).
+    """
+    d2 = d * d
+    d4 = d2 * d2
+    sin_d = d * ((1 - d2 * (1 / 6)) + d4 * ((1 / 120 - d2 * (1 / 5040)) + d4 * (1 / 362880)))
+    cos_d = (1 - d2 * 0.5) + d4 * (
+        (1 / 24 - d2 * (1 / 720)) + d4 * (1 / 40320 - d2 * (1 / 3628800))
+    )
+    return s * cos_d - c * sin_d, c * cos_d + s * sin_d
+
+
+def com_curvature(
+    wheel_curvature: Numeric, alpha: Numeric, com_height: Numeric, cos_alpha: Numeric | None = None
+) -> Numeric:
     """Curvature of the centre of mass's path, 1/r_m, from eq. 10 in curvature form.
 
-    ``1/r_m = kappa / (1 - L_m kappa cos(alpha))``, finite on straights.
+    ``1/r_m = kappa / (1 - L_m kappa cos(alpha))``, finite on straights. ``cos_alpha`` as
+    for :func:`wheel_to_com_distance_ratio`.
 
     Parameters
     ----------
@@ -199,16 +260,18 @@ def com_curvature(wheel_curvature: Numeric, alpha: Numeric, com_height: Numeric)
     com_height : float
         L_m [m].
     """
-    return wheel_curvature * wheel_to_com_distance_ratio(wheel_curvature, alpha, com_height)
+    ratio = wheel_to_com_distance_ratio(wheel_curvature, alpha, com_height, cos_alpha)
+    return wheel_curvature * ratio
 
 
 def wheel_to_com_distance_ratio(
-    wheel_curvature: Numeric, alpha: Numeric, com_height: Numeric
+    wheel_curvature: Numeric, alpha: Numeric, com_height: Numeric, cos_alpha: Numeric | None = None
 ) -> Numeric:
     """Ratio of wheel to centre-of-mass distance, x_wh / x_m = r_wh / r_m (eq. 11).
 
     In curvature form ``1 / (1 - L_m kappa cos(alpha))``: 1 on a straight, above 1 in a bend,
     so the wheels (and the measured speed) run faster than the centre of mass there.
+    ``cos_alpha``: ``cos(alpha)`` when the caller has it (:func:`lean_solution`).
 
     Parameters
     ----------
@@ -219,8 +282,8 @@ def wheel_to_com_distance_ratio(
     com_height : float
         L_m [m].
     """
-    b = backend(wheel_curvature, alpha)
-    return 1 / (1 - com_height * wheel_curvature * b.cos(alpha))
+    cos = backend(wheel_curvature, alpha).cos(alpha) if cos_alpha is None else cos_alpha
+    return 1 / (1 - com_height * wheel_curvature * cos)
 
 
 def camber_angle_deg(alpha: Numeric, banking: Numeric, smoothing_deg: float = 0.0) -> Numeric:
