@@ -43,12 +43,21 @@ CHUNK_S = 20.0
 """Duration of one rollout call [s]; a simulation calls it until the distance is reached."""
 COMPILER_FLAGS: tuple[str, ...] = ("-O2",)
 """Flags given to gcc for compiled sweeps and tangent roll-outs."""
-ROLLOUT_FLAGS: tuple[str, ...] = ("-O3", "-fno-semantic-interposition", "-fno-math-errno")
+ROLLOUT_FLAGS: tuple[str, ...] = (
+    "-O3",
+    "-fno-semantic-interposition",
+    "-fno-math-errno",
+    "-std=gnu89",
+)
 """Flags given to gcc for the simulator's roll-outs (:func:`rollout_function`): CasADi's
 helpers (copies, squares) called directly and inlined, not through the library's PLT, and
-no ``errno`` kept for ``sqrt``. None changes a value (no fast-math, no FMA contraction on
-x86-64: the 4 km's every state and record the same to the bit); together they take 3-10 %
-off the compiled roll-out (benchmarks/README.md)."""
+no ``errno`` kept for ``sqrt``; with ``-std=gnu89`` CasADi's ``casadi_fmin`` and
+``casadi_fmax`` are its comparisons (``x < y ? x : y``), inlined, instead of calls of libm's
+``fmin`` and ``fmax`` (they differ only where the second argument is NaN and the first is
+not, which no roll-out has: each bound is a constant or comes from the same state). None
+changes a value (no fast-math, no FMA contraction on x86-64: the 4 km's every state and
+record the same to the bit); together they take about 10-15 % off the compiled roll-out
+(benchmarks/README.md)."""
 
 COMPILE_TIMEOUT_S = 120.0
 """Longest a compile may take [s]. A compile that takes longer is stopped and the function

@@ -198,48 +198,58 @@ def lean_solution(
 ) -> tuple[Numeric, Numeric, Numeric]:
     """``(alpha, cos(alpha), sin(alpha))``: :func:`tipping_angle` with its sines by identities.
 
-    The same Newton steps from the same point-mass guess, but no sine or cosine is taken of
-    an iterate: those of the guess ``atan(x)`` are ``x / sqrt(1 + x^2)`` and
-    ``1 / sqrt(1 + x^2)``, and each step's are the last ones rotated by the step, whose own
-    sine and cosine are their Taylor series (:func:`_rotated`). ``alpha`` equals
-    :func:`tipping_angle`'s to round-off (below 1e-14 rad over 0-25 m/s, radii 15-60 m,
-    L_m up to 1.1 m), and its cosine and sine, which eq. 3 and eq. 10-11 need, come with it:
-    one ``atan`` (off the critical path) and a ``sqrt`` instead of ``atan`` and a ``sin`` and a
-    ``cos`` per step and of the result. The simulator's roll-out uses it
-    (:func:`pacing.model.dynamics.build_model` with a count of steps).
+    The same Newton steps from the same point-mass guess ``atan(x)``, ``x = v^2 kappa / g``,
+    but no sine or cosine is taken of an iterate. The guess's are ``x / r`` and ``1 / r``
+    (``r = sqrt(1 + x^2)``), at which the residual is ``-g L_m kappa sin^2`` exactly, so
+    the first step is ``L_m kappa x^2 / (r^3 - 2 L_m kappa x)``; each step's sine and cosine
+    are the last ones rotated by the step, whose own are Taylor series (:func:`_rotated`).
+    ``alpha`` equals :func:`tipping_angle`'s to round-off (within 1e-13 rad over 0-25 m/s,
+    radii 15-60 m, L_m 0.3-1.1 m), and the cosine and sine that eq. 3 and eq. 10-11 need
+    come with it: one ``atan`` (which no step waits for) and one ``sqrt`` instead of an
+    ``atan`` and a ``sin`` and a ``cos`` for each step and for the result. The simulator's
+    roll-outs use it (:func:`pacing.model.dynamics.build_model` with a count of steps).
     """
     b = backend(speed, wheel_curvature, com_height)
     centripetal = speed**2 * wheel_curvature
     x = centripetal * (1 / GRAVITY)
     lean = b.atan(x)
-    c = b.sqrt(1 / (1 + x * x))  # not 1 / sqrt: CasADi would fold x * (1 / r) into x / r
-    s = x * c
     tilt = com_height * wheel_curvature
-    for _ in range(LEAN_NEWTON_ITERATIONS if iterations is None else iterations):
-        residual = GRAVITY * s * (1 - tilt * s) - centripetal * c
-        slope = GRAVITY * c * (1 - 2 * tilt * s) + centripetal * s
-        step = residual / slope
+    steps = LEAN_NEWTON_ITERATIONS if iterations is None else iterations
+    r = b.sqrt(1 + x * x)
+    s, c = x / r, 1 / r
+    for i in range(steps):
+        if i == 0:  # at the guess, in closed form
+            step = (tilt * x * x) / (2 * tilt * x - r * r * r)
+        else:
+            residual = GRAVITY * s * (1 - tilt * s) - centripetal * c
+            slope = GRAVITY * c * (1 - 2 * tilt * s) + centripetal * s
+            step = residual / slope
         lean = lean - step
-        s, c = _rotated(s, c, step)
+        s, c = _rotated(s, c, step, short=i > 0 and i == steps - 1)
     return math.pi / 2 - lean, s, c
 
 
-def _rotated(s: Numeric, c: Numeric, d: Numeric) -> tuple[Numeric, Numeric]:
+def _rotated(s: Numeric, c: Numeric, d: Numeric, short: bool = False) -> tuple[Numeric, Numeric]:
     """``(sin(a - d), cos(a - d))`` from ``s = sin(a)``, ``c = cos(a)`` and a small ``d``.
 
     ``sin(d)`` to ``d^9`` and ``cos(d)`` to ``d^10``: the terms left out are below 1e-19 for
-    ``|d| < 0.05``, the most a Newton step of :func:`lean_solution` moves the lean where
-    ``L_m kappa < 0.12`` (every velodrome: the first step is ``L_m kappa sin^2 cos`` of
-    the guess, over ``1 - 2 L_m kappa sin cos^2``, so at most ``0.385 L_m kappa / (1 -
-    0.77 L_m kappa)``), and below 2e-17 for ``|d| < 0.15``. Multiplications by constants
-    only, in pairs of powers (no division).
+    ``|d| < 0.05``, the most the first Newton step of :func:`lean_solution` moves the lean
+    where ``L_m kappa < 0.12`` (every velodrome: that step is at most ``0.385 L_m kappa /
+    (1 - 0.77 L_m kappa)``), and below 2e-17 for ``|d| < 0.15``. ``short``: to ``d^3`` and
+    ``d^4`` for a last step, of the square of the one before (at most 1e-5 rad on a
+    velodrome; the terms left out below 1e-17 for ``|d| < 1e-3``). Multiplications by
+    constants only (no division).
     """
     d2 = d * d
-    d4 = d2 * d2
-    sin_d = d * ((1 - d2 * (1 / 6)) + d4 * ((1 / 120 - d2 * (1 / 5040)) + d4 * (1 / 362880)))
-    cos_d = (1 - d2 * 0.5) + d4 * (
-        (1 / 24 - d2 * (1 / 720)) + d4 * (1 / 40320 - d2 * (1 / 3628800))
-    )
+    if short:
+        sin_d = d * (1 - d2 * (1 / 6))
+        cos_d = 1 - d2 * (0.5 - d2 * (1 / 24))
+    else:
+        d4 = d2 * d2
+        sin_d = d * ((1 - d2 * (1 / 6)) + d4 * ((1 / 120 - d2 * (1 / 5040)) + d4 * (1 / 362880)))
+        cos_d = (1 - d2 * 0.5) + d4 * (
+            (1 / 24 - d2 * (1 / 720)) + d4 * (1 / 40320 - d2 * (1 / 3628800))
+        )
     return s * cos_d - c * sin_d, c * cos_d + s * sin_d
 
 
