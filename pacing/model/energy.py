@@ -486,13 +486,13 @@ def w_prime_balance_differential(
         as_member(func, "alignment", SampleAlignment, alignment or SampleAlignment.START)
     )
     held = held_power(power_w, aligned)
-    a = w_prime_rate(held, 0.0, cp, w_prime)
-    b = (w_prime_rate(held, w_prime, cp, w_prime) - a) / w_prime
-    # In the deficit W'0 - W: below CP it decays by exp(b h) (W_eq = -a/b is W'0), at or
-    # above CP it grows by -a h.
-    recovering = b < 0
+    # w_prime_rate's a = CP - P and b W'0 = -max(CP - P, 0), unsmoothed. In the deficit
+    # W'0 - W: below CP it decays by exp(b h) (W_eq = -a/b is W'0), at or above CP it grows
+    # by -a h.
+    a = cp - held
+    recovering = a > 0
     deficit = decaying_sum(
-        np.where(recovering, b * step, 0.0), np.where(recovering, 0.0, -a * step)
+        np.where(recovering, a * step * (-1 / w_prime), 0.0), np.where(recovering, 0.0, -a * step)
     )
     balance = w_prime - deficit
     return WPrimeBalance(time_s, balance, "Skiba et al. 2015 differential", None, cp, w_prime)

@@ -85,5 +85,6 @@ def _block(y: np.ndarray, exponent: np.ndarray, addend: np.ndarray, first: int) 
         terms[1:] = addend
         y[first + 1 : first + 1 + exponent.size] = np.cumsum(terms)[1:]
         return
-    terms[1:] = addend * np.exp(-fallen)
-    y[first + 1 : first + 1 + exponent.size] = np.exp(fallen) * np.cumsum(terms)[1:]
+    grown = np.exp(-fallen)  # in [1, e]: exp(L) is its inverse, one exp fewer
+    terms[1:] = addend * grown
+    y[first + 1 : first + 1 + exponent.size] = np.cumsum(terms)[1:] / grown
