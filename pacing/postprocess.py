@@ -358,13 +358,15 @@ def splits_of(
 
     half = lap_length / 2
     targets = half * np.arange(1, math.floor(reached / half + 1e-9) + 1)
-    # Python floats from tolist(): the same doubles, without a float() per value.
-    pairs = zip(targets.tolist(), times(targets).tolist(), strict=True)
-    splits = tuple(Split(d, ts, i % 2 == 1) for i, (d, ts) in enumerate(pairs))
     km = 1000.0 * np.arange(1, math.floor(reached / 1000.0 + 1e-9) + 1)
+    # Both in one vectorised solve; Python floats from tolist(): the same doubles, without
+    # a float() per value.
+    found = times(np.concatenate([targets, km])).tolist()
+    pairs = zip(targets.tolist(), found[: targets.size], strict=True)
+    splits = tuple(Split(d, ts, i % 2 == 1) for i, (d, ts) in enumerate(pairs))
     kilometres = tuple(
         Split(d, ts, abs(d / lap_length - round(d / lap_length)) < 1e-9)
-        for d, ts in zip(km.tolist(), times(km).tolist(), strict=True)
+        for d, ts in zip(km.tolist(), found[targets.size :], strict=True)
     )
     return splits, kilometres
 

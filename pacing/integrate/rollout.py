@@ -277,10 +277,12 @@ CHUNKS_SAMPLED = 4
 class _Sampled:
     """The power input of a roll-out's chunks, sampled :data:`CHUNKS_SAMPLED` chunks a call.
 
-    Each step's three sample times ``t_k``, ``t_k + dt/2``, ``t_k + dt`` (``t_k = k dt``,
-    exactly as a chunk's own would be) for that many chunks at once: one call of the power
-    (and of its slope) per 4 chunks instead of one per chunk, the same numbers. Ahead of the
-    ride by at most 3 chunks, which it may never reach (tens of microseconds of work).
+    Each step's three sample times ``t_k``, ``t_k + dt/2``, ``t_k + dt`` for that many chunks
+    at once: the ``2 n + 1`` distinct times ``(2 k + j) dt/2`` of ``n`` steps from step ``k``
+    (``t_k = k dt`` exactly, and ``t_k + dt`` is ``t_{k+1}``), each sampled once, so one call
+    of the power (and of its slope) per 4 chunks, a third fewer samples, and the same
+    numbers however the ride is cut into chunks. Ahead of the ride by at most 3 chunks,
+    which it may never reach (tens of microseconds of work).
     """
 
     def __init__(self, power_at, slope_at, n_power: int, dt: float, steps: int):
@@ -292,15 +294,12 @@ class _Sampled:
         """``(steps, n_power)`` power input of the chunk from step ``k0``."""
         if not self.first <= k0 < self.first + self.values.shape[0]:
             n = CHUNKS_SAMPLED * self.steps
-            tk = (k0 + np.arange(n)) * self.dt
-            times = (tk[:, None] + np.array([0.0, self.dt / 2, self.dt])).ravel()
-            if len(self.functions) == 1:  # the power alone: its own array, not copied
-                power_at, _ = self.functions[0]
-                values = np.ascontiguousarray(power_at(times), dtype=float).reshape(n, 3)
-            else:
-                values = np.empty((n, self.values.shape[1]))
-                for function, row in self.functions:
-                    values[:, row : row + 3] = function(times).reshape(n, 3)
+            times = (2 * k0 + np.arange(2 * n + 1)) * (self.dt / 2)
+            values = np.empty((n, self.values.shape[1]))
+            for function, row in self.functions:
+                sampled = np.asarray(function(times), dtype=float)
+                for column in range(3):  # t_k, t_k + dt/2, t_{k+1}
+                    values[:, row + column] = sampled[column : column + 2 * n : 2]
             self.first, self.values = k0, values
         return self.values[k0 - self.first : k0 - self.first + self.steps]
 
