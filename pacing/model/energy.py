@@ -269,7 +269,9 @@ def _recovery_d_cp(
     if convention is DCPConvention.AFTER_FIRST_DRAW:
         # Below CP with W' still full (a torque-limited standing start, a warm-up) recovers
         # nothing and says nothing about the rider's recovery, so it does not count.
-        below &= np.concatenate([[0.0], np.cumsum(excess * step)[:-1]]) > 0
+        # (W' drawn before interval i: a sum of terms >= 0, positive once one of them is)
+        drawn = excess * step > 0
+        below[: int(np.argmax(drawn)) + 1 if drawn.any() else below.size] = False
     if not below.any():
         return None
     shortfall = (cp - held[below]) * step[below]
