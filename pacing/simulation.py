@@ -97,7 +97,7 @@ converged step (0.00125 s) it moves the default 4 km time by 6 microseconds and 
 
 
 LEAN_NEWTON_ITERATIONS = 2
-"""Newton steps on the lean (eq. 9-10, :func:`pacing.model.physics.tipping_angle`) in the RK4
+"""Newton steps on the lean (eq. 9-10, :func:`pacing.model.physics.lean_solution`) in the RK4
 roll-out, against the optimiser's three (:data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`).
 From the point-mass guess two steps are three's to round-off (the 4 km finish the same to the
 bit, every split within 6e-14 s) for about a tenth of the roll-out's time. One step would

@@ -285,7 +285,8 @@ def build_model(lean_iterations: int | None = None) -> Model:
     ``lean_iterations`` is the count of Newton steps on the lean (eq. 9-10,
     :func:`pacing.model.physics.tipping_angle`); None takes
     :data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`, the optimiser's. The simulator's
-    roll-out builds its own with fewer (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`).
+    roll-out builds its own with fewer (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`), whose
+    sines and cosines are carried by identities (:func:`pacing.model.physics.lean_solution`).
     """
     return Model(
         _build_dynamics(lean_iterations), _build_pedal_force(lean_iterations), _build_track()
