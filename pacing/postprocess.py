@@ -358,14 +358,15 @@ def splits_of(
 
     half = lap_length / 2
     targets = half * np.arange(1, math.floor(reached / half + 1e-9) + 1)
-    splits = tuple(
-        Split(float(d), float(ts), bool(i % 2 == 1))
-        for i, (d, ts) in enumerate(zip(targets, times(targets), strict=True))
-    )
     km = 1000.0 * np.arange(1, math.floor(reached / 1000.0 + 1e-9) + 1)
+    # Both in one vectorised solve; Python floats from tolist(): the same doubles, without
+    # a float() per value.
+    found = times(np.concatenate([targets, km])).tolist()
+    pairs = zip(targets.tolist(), found[: targets.size], strict=True)
+    splits = tuple(Split(d, ts, i % 2 == 1) for i, (d, ts) in enumerate(pairs))
     kilometres = tuple(
-        Split(float(d), float(ts), bool(abs(d / lap_length - round(d / lap_length)) < 1e-9))
-        for d, ts in zip(km, times(km), strict=True)
+        Split(d, ts, abs(d / lap_length - round(d / lap_length)) < 1e-9)
+        for d, ts in zip(km.tolist(), found[targets.size :], strict=True)
     )
     return splits, kilometres
 
