@@ -349,7 +349,7 @@ def print_turn_plan(result) -> None:
 
 def _pull_off_line(result) -> str:
     """The pull-off in words, as the sheet says it (:mod:`pacing.report.sheet`)."""
-    from pacing.report.sheet import pull_off_sentence
+    from pacing.team.sheet import pull_off_sentence  # not the report's: no matplotlib
 
     return pull_off_sentence(result)
 

@@ -12,21 +12,9 @@ from pacing._version import __version__
 from pacing.report._html import escape, number, page
 from pacing.report.schedule import TOLERANCE_S, page_head, schedule_rows, schedule_table
 from pacing.ride import clock
-from pacing.team.sheet import changes, pull_off
+from pacing.team.sheet import changes, pull_off, pull_off_sentence
 
-__all__ = ["pull_off_sentence", "team_sheet_html", "turn_table", "w_prime_table"]
-
-
-def pull_off_sentence(ride) -> str:
-    """The pull-off in words: who, after which turn, at which lap and distance, what is left."""
-    off = pull_off(ride)
-    if off is None:
-        return f"Nobody pulls off: all {len(ride.riders)} riders finish."
-    return (
-        f"{off.rider} pulls off after turn {off.after_turn}, at lap {off.at_lap:.2f} "
-        f"({off.at_m:,.0f} m, {clock(off.at_s, 2)}), with {off.w_prime_left_j:,.0f} J "
-        f"({100 * off.w_prime_left_share:.0f} %) of W' left."
-    )
+__all__ = ["team_sheet_html", "turn_table", "w_prime_table"]
 
 
 def turn_table(ride) -> str:

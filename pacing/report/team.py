@@ -88,7 +88,8 @@ def team_section(ride) -> str:
         "<th>Ran out</th><th></th></tr>"
         f"</thead><tbody>{_rider_rows(ride)}</tbody></table>"
     )
-    from pacing.report.sheet import pull_off_sentence, w_prime_table
+    from pacing.report.sheet import w_prime_table
+    from pacing.team.sheet import pull_off_sentence
 
     return (
         f"<h2>Team</h2><p>The time is taken on {escape(ride.finish_rider)}'s front wheel. "

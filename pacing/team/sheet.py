@@ -15,7 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Change", "PullOff", "changes", "pull_off"]
+from pacing.ride import clock
+
+__all__ = ["Change", "PullOff", "changes", "pull_off", "pull_off_sentence"]
 
 
 @dataclass(frozen=True)
@@ -136,4 +138,16 @@ def pull_off(ride) -> PullOff | None:
         at_s=_clock(ride, at_m),
         w_prime_left_j=left[gone.name],
         w_prime_left_share=share[gone.name],
+    )
+
+
+def pull_off_sentence(ride) -> str:
+    """The pull-off in words: who, after which turn, at which lap and distance, what is left."""
+    off = pull_off(ride)
+    if off is None:
+        return f"Nobody pulls off: all {len(ride.riders)} riders finish."
+    return (
+        f"{off.rider} pulls off after turn {off.after_turn}, at lap {off.at_lap:.2f} "
+        f"({off.at_m:,.0f} m, {clock(off.at_s, 2)}), with {off.w_prime_left_j:,.0f} J "
+        f"({100 * off.w_prime_left_share:.0f} %) of W' left."
     )
