@@ -915,3 +915,18 @@ def test_the_air_line_says_where_the_pressure_comes_from(capsys, tmp_path):
     assert status == 0 and err == ""
     assert "air density 1.2098 kg/m^3 (18 degC, 30 % RH, measured 1,013.0 hPa)" in out
     assert json.loads(path.read_text())["air_pressure_source"] == "measured"
+
+
+def test_printing_a_teams_pull_off_loads_no_plotting_library():
+    # the terminal's pull-off line once came from the report, which loads matplotlib (1.2 s)
+    code = (
+        "import sys, types\n"
+        "from pacing.cli.team import _pull_off_line\n"
+        "rider = types.SimpleNamespace(finishes=True, pulled_off_at_m=None)\n"
+        "print(_pull_off_line(types.SimpleNamespace(riders=[rider] * 4)))\n"
+        "print(sorted({'matplotlib', 'pacing.report'} & set(sys.modules)))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), check=True
+    )
+    assert done.stdout.splitlines() == ["Nobody pulls off: all 4 riders finish.", "[]"]
