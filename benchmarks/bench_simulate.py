@@ -4,8 +4,9 @@ Prints a Markdown table of the measured figures; copy it into benchmarks/README.
 machine it ran on. Every figure is a wall-clock median over repeats in this process.
 
 ``--floor`` measures instead what bounds the compiled RK4 step: the same 26,000-step
-roll-out with the lean angle's solve (eq. 9-10) written other ways or left out, and on a
-flat straight track (the physics changed on purpose, to find the floor; nothing else uses it).
+roll-out as built, then in the optimiser's form of the model (``build_model()``) with the
+lean angle's solve (eq. 9-10) written other ways or left out, and on a flat straight track
+(the physics changed on purpose, to find the floor; nothing else uses it).
 """
 
 import contextlib
@@ -124,7 +125,7 @@ def floor():
     """The 26,000-step compiled roll-out with the lean solve written other ways or left out."""
     problem = Problem()
     variants = [
-        ("as built: point-mass guess, 3 Newton steps on eq. 9-10 (sin, cos each)", None),
+        ("the optimiser's form: point-mass guess, 3 Newton steps (sin, cos each)", None),
         ("tangent form: 2 Newton steps without trigonometry, one atan", lean_tangent_form),
         (
             "point-mass lean only, atan(v^2 kappa / g) (not the model: a bound)",
@@ -135,7 +136,19 @@ def floor():
             lambda v, k, lm: 0 * v + math.pi / 2,
         ),
     ]
-    rows = []
+    backend, n, _, (med, low) = rollout_only(problem, 0.01, True, 260.0)
+    steps = simulation.LEAN_NEWTON_ITERATIONS
+    instructions = integrate.step_function(0.01, lean_iterations=steps).n_instructions()
+    rows = [
+        (
+            f"the simulator's, as built: {simulation.LEAN_NEWTON_ITERATIONS} Newton steps, sines "
+            f"and cosines by identities (lean_solution); {instructions} instructions",
+            n,
+            med,
+            low,
+            backend,
+        )
+    ]
     for name, lean in variants:
         context = (
             contextlib.nullcontext() if lean is None else patched(physics, "tipping_angle", lean)

@@ -1,10 +1,10 @@
 """The compile service: CasADi functions generated as C, compiled by gcc, loaded again.
 
 Both users of compiled code go through it with their own flags and time limits: the roll-outs
-and sweeps of the simulator (:mod:`pacing.integrate.rollout`, gcc ``-O3`` or ``-O2``; the roll-outs kept
-in the cache directory by :mod:`pacing._function_cache`, a sweep or a function the cache
-cannot keep compiled in a private temporary directory that is gone once the library is
-loaded) and the compiled NLP cache (:mod:`pacing.optimal.nlp_cache`, ``-Og``, its libraries
+and sweeps of the simulator (:mod:`pacing.integrate.rollout`, gcc ``-O3`` or ``-O2``; the
+roll-outs kept in the cache directory by :mod:`pacing._function_cache`, a sweep or a function
+the cache cannot keep compiled in a private temporary directory that is gone once the library
+is loaded) and the compiled NLP cache (:mod:`pacing.optimal.nlp_cache`, ``-Og``, its libraries
 kept in the cache directory).
 
 - :func:`generate`: functions written as one C file by ``casadi.CodeGenerator``;

@@ -223,3 +223,9 @@ def test_trials_after_a_refused_step_by_residuals_alone_take_the_same_steps():
     assert lazy.iterations == plain.iterations and lazy.converged == plain.converged
     for name in ("theta", "residuals", "jacobian", "predicted"):
         assert np.array_equal(getattr(lazy, name), getattr(plain, name)), name
+
+
+def test_a_parameter_named_twice_is_refused_by_name():
+    # the step's Jacobian is taken by its inputs: one symbol twice has no Jacobian
+    with pytest.raises(ValueError, match=r"parameters named twice \['cda_m2'\]"):
+        integrate.tangent_rollout_function(0.05, 10, ("cda_m2", "cda_m2"))

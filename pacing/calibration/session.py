@@ -227,9 +227,10 @@ def observations(*timed: ActualSplits | None, kinds: tuple[str, ...]) -> Observa
 def _power_functions(power: PowerProfile, offset: float, samples: dict | None = None):
     """Power [W] and its time derivative [W/s] against session time (profile time - offset).
 
-    With ``samples`` (a dict kept by the caller for one profile) each array of times asked
-    for is interpolated once and kept there: a fit's roll-outs ask for the same times at every
-    evaluation, and get the same numbers back.
+    With ``samples`` (a dict kept by the caller for one profile) an array of times asked for
+    is interpolated once and kept there under its first and last time, and the next array of
+    the same ends is the same array if it is equal (else it replaces it): a fit's roll-outs
+    ask for the same times at every evaluation, and get the same numbers back.
     """
 
     def power_at(t):

@@ -107,6 +107,9 @@ def tangent_rollout_function(
     unknown = [name for name in parameters if name not in PARAMETER_NAMES]
     if unknown:
         raise ValueError(f"tangent_rollout_function: unknown parameters {unknown}")
+    repeated = sorted({name for name in parameters if parameters.count(name) > 1})
+    if repeated:  # one symbol twice among the step's inputs: no Jacobian to take
+        raise ValueError(f"tangent_rollout_function: parameters named twice {repeated}")
     key = (dt, int(steps), tuple(parameters), bool(jit), lean_iterations)
     if key not in _TANGENT_ROLLOUTS:
         step = _build_tangent_step(dt, tuple(parameters), lean_iterations)

@@ -282,11 +282,13 @@ class Model:
 def build_model(lean_iterations: int | None = None) -> Model:
     """Build the model once per process and return it (later calls reuse it).
 
-    ``lean_iterations`` is the count of Newton steps on the lean (eq. 9-10,
-    :func:`pacing.model.physics.tipping_angle`); None takes
-    :data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS`, the optimiser's. The simulator's
-    roll-out builds its own with fewer (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`), whose
-    sines and cosines are carried by identities (:func:`pacing.model.physics.lean_solution`).
+    ``lean_iterations`` is the count of Newton steps on the lean (eq. 9-10). None builds the
+    optimiser's model: :data:`pacing.model.physics.LEAN_NEWTON_ITERATIONS` steps in
+    trigonometric form (:func:`pacing.model.physics.tipping_angle`). A count builds the
+    simulator's form, whose sines and cosines are carried by identities
+    (:func:`pacing.model.physics.lean_solution`; the simulator's roll-out takes
+    :data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`): ``build_model(3)`` is the optimiser's
+    model to round-off, not in the same expressions.
     """
     return Model(
         _build_dynamics(lean_iterations), _build_pedal_force(lean_iterations), _build_track()

@@ -174,7 +174,7 @@ def tipping_angle(
         L_m [m]; ``L_m * kappa`` must stay below 1.
     iterations : int, optional
         Newton steps, >= 0; None takes :data:`LEAN_NEWTON_ITERATIONS` (the optimiser's). The
-        simulator's roll-out takes fewer (:data:`pacing.simulation.LEAN_NEWTON_ITERATIONS`).
+        simulator's models take their lean from :func:`lean_solution` instead.
 
     Returns
     -------
@@ -232,12 +232,14 @@ def lean_solution(
 def _rotated(s: Numeric, c: Numeric, d: Numeric, short: bool = False) -> tuple[Numeric, Numeric]:
     """``(sin(a - d), cos(a - d))`` from ``s = sin(a)``, ``c = cos(a)`` and a small ``d``.
 
-    ``sin(d)`` to ``d^9`` and ``cos(d)`` to ``d^10``: the terms left out are below 1e-19 for
-    ``|d| < 0.05``, the most the first Newton step of :func:`lean_solution` moves the lean
-    where ``L_m kappa < 0.12`` (every velodrome: that step is at most ``0.385 L_m kappa /
-    (1 - 0.77 L_m kappa)``), and below 2e-17 for ``|d| < 0.15``. ``short``: to ``d^3`` and
-    ``d^4`` for a last step, of the square of the one before (at most 1e-5 rad on a
-    velodrome; the terms left out below 1e-17 for ``|d| < 1e-3``). Multiplications by
+    ``sin(d)`` to ``d^9`` and ``cos(d)`` to ``d^10``. The first Newton step of
+    :func:`lean_solution` moves the lean at most ``0.385 L_m kappa / (1 - 0.77 L_m kappa)``:
+    0.05 rad where ``L_m kappa < 0.12`` (a 1.1 m centre of mass on a 9 m bend), 0.152 rad at
+    the extreme the problem's checks allow (a 5 m bend, ``L_m`` 1.6 m: ``L_m kappa`` 0.32).
+    The terms left out are below 1e-19 for ``|d| < 0.05`` and 5e-17 for ``|d| < 0.16``.
+    ``short``: to ``d^3`` and ``d^4`` for a last step, of the square of the one before: at
+    most 5.5e-5 rad where ``L_m kappa < 0.12`` (speeds to 60 m/s) and 1.7e-3 rad at the
+    allowed extreme; the terms left out below 2e-16 for ``|d| < 1.7e-3``. Multiplications by
     constants only (no division).
     """
     d2 = d * d

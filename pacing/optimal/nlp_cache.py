@@ -122,7 +122,8 @@ HESSIAN_FLAGS: tuple[str, ...] = ("-Og",)
 :data:`COMPILER_FLAGS`. The team pursuit's Hessian (generated from the told NLP) took gcc
 26 s of CPU at ``-O1``, 5.4 s at ``-Og`` and 3.9 s at ``-O0``; one evaluation took 5.7 ms
 at ``-O1`` and ``-Og``, 18.6 ms at ``-O0``. The 4 km's: 1.42 ms at ``-Og``, 4.00 ms at
-``-O0`` (benchmarks/README.md, "gcc's -Og")."""
+``-O0`` (benchmarks/README.md, "gcc's -Og"). The same flags as :data:`COMPILER_FLAGS` now;
+kept apart because the Hessian's piece is the one whose compile time the flags move most."""
 
 COMPILE_TIMEOUT_S = 900.0
 """Longest a compile may take [s] (the default NLP takes 5-9 s): past it gcc is stopped,
@@ -289,8 +290,8 @@ def _pieces(
     """The pieces of :func:`_sources`, each written when asked for: the Jacobian first.
 
     So that gcc starts on a piece while the next is generated (:func:`pacing._gcc.
-    compile_library`), the longest compile first: the Jacobian's (``-O1``; the team
-    pursuit's took 12 s of CPU, the Hessian's at ``-O0`` 5 s).
+    compile_library`), the longest compile first: the Jacobian's (the team pursuit's
+    took 6.6 s of gcc's CPU at ``-Og``, the Hessian's 5.4 s).
     """
     solver = ca.nlpsol("pacing_codegen", "ipopt", nlp, {"expand": False})
     told = solver if derivatives is None else ca.nlpsol("pacing_told", "ipopt", derivatives)
