@@ -9,7 +9,7 @@ from pacing.optimal import warm
 from pacing.optimal.collocation import Collocation
 from pacing.optimal.events import race, time_limited
 from pacing.optimal.mesh import build_mesh, knot_positions
-from pacing.optimal.optimizer import PacingOptimizer
+from pacing.optimal.optimizer import IpoptSettings, PacingOptimizer
 from pacing.optimal.warm import interpolated, same_layout
 from pacing.problem import Event, Problem
 
@@ -127,3 +127,31 @@ def test_a_per_point_block_carried_between_meshes_keeps_a_linear_density():
     got = carried.reshape(rows, tau.size, -1, order="F")
     assert inside.sum() > 20
     np.testing.assert_allclose(got[:, inside], expected[:, inside], rtol=0, atol=1e-12)
+
+
+def test_a_rolled_out_guess_starts_the_cold_solve_near_itself():
+    # A long race and a time-limited event start from a rolled-out ride that obeys every
+    # limit; a short race from the pursuit's own guess, whose cold solve keeps IPOPT's
+    # defaults (the 4 km's optimum is the same to the last bit).
+    long_race = race(Problem(event=Event(distance_m=20000.0)))
+    minute = time_limited(Problem(event=Event(distance_m=None, duration_s=60.0)))
+    assert long_race.feasible_guess and minute.feasible_guess
+    assert not race(KILO).feasible_guess
+    near = warm.cold_options(IpoptSettings(), long_race)["ipopt"]
+    assert near["mu_init"] == warm.FEASIBLE_GUESS_OPTIONS["mu_init"] < 1e-4
+    assert near["perturb_always_cd"] == "yes"
+    plain = warm.cold_options(IpoptSettings(), race(KILO))["ipopt"]
+    assert "mu_init" not in plain and "perturb_always_cd" not in plain
+    assert plain == IpoptSettings().options()["ipopt"]
+
+
+def test_a_cold_solve_started_near_a_feasible_guess_finds_the_same_optimum():
+    method = Collocation(intervals=40)
+    plain = PacingOptimizer(KILO, method).solve()
+    near = PacingOptimizer(
+        KILO,
+        method,
+        statement=lambda p, m: dataclasses.replace(race(p, m), feasible_guess=True),
+    ).solve()
+    assert plain.solver.success and near.solver.success
+    assert near.timed_s == pytest.approx(plain.timed_s, abs=1e-6)

@@ -233,7 +233,8 @@ def race(problem: Problem, method: Collocation | None = None, **options) -> Opti
     statement = pursuit(problem, _smoothed(method, length), **options)
     if length <= ROLLED_GUESS_FROM_M:
         return statement
-    return guessed(statement, steady_guess(problem, distance_m=length))
+    ride = steady_guess(problem, distance_m=length)
+    return replace(guessed(statement, ride), feasible_guess=True)
 
 
 def _link(a: str, b: str) -> Constraint:
@@ -440,6 +441,7 @@ def time_limited(
         objective=lambda e, q: -e["tail"].xf[0] / speed,
         result="distance",
         performance=lambda e, q: e["tail"].xf[0],
+        feasible_guess=True,
     )
 
 

@@ -181,6 +181,10 @@ class OptimalControlProblem:
     result: Literal["time", "distance"] = "time"
     """What the event's result is: a time (a race over a distance) or a distance (a
     time-limited event)."""
+    feasible_guess: bool = False
+    """Whether the initial guess is a ride that obeys the dynamics and every limit (a long
+    event's rolled-out ride): a cold solve then starts near it
+    (:data:`pacing.optimal.warm.FEASIBLE_GUESS_OPTIONS`)."""
     performance: Callable[[Ends, Parameters], Any] | None = None
     """The event's result as an expression of the ends: the timed time [s] or the distance
     at the gun [m]; None when it is the objective itself (a race's finish time). A target

@@ -264,7 +264,7 @@ class PacingOptimizer:
     def _use(self, library: str | None) -> None:
         """Build IPOPT on ``library`` (None: the VM's NLP); the warm solver on first use."""
         self.library = library
-        options = solver_options(self.settings.options(), library)
+        options = solver_options(warm.cold_options(self.settings, self.statement), library)
         self.solver = ca.nlpsol("pacing", "ipopt", library or self.transcription.nlp, options)
         self._warm: ca.Function | None = None  # built on the first warm start
 

@@ -36,12 +36,52 @@ from pacing.optimal.ocp import OptimalControlProblem
 from pacing.optimal.transcription import PhaseMesh, Transcription
 from pacing.problem import Problem
 
-__all__ = ["COARSE_START_FROM_M", "coarse_start", "interpolated", "same_layout", "starts_coarse"]
+__all__ = [
+    "COARSE_START_FROM_M",
+    "FEASIBLE_GUESS_OPTIONS",
+    "coarse_start",
+    "cold_options",
+    "interpolated",
+    "same_layout",
+    "starts_coarse",
+]
 
 COARSE_START_FROM_M = 10000.0
 """A cold solve whose distance phases are longer than this [m] starts from its optimum on
 the coarse mesh, carried onto the full mesh by :func:`interpolated` (benchmarks/README.md,
 "Iterations flat with distance")."""
+
+
+FEASIBLE_GUESS_OPTIONS: dict[str, str | float] = {"mu_init": 1e-5, "perturb_always_cd": "yes"}
+"""IPOPT's options for a cold solve from a guess that obeys the dynamics and every limit
+(:attr:`pacing.optimal.ocp.OptimalControlProblem.feasible_guess`: a long event's rolled-out
+ride, within 0.1 % of the optimum's time).
+
+IPOPT's default ``mu_init`` (0.1) weighs the barrier of tens of thousands of bounds and path
+constraints against an objective of the size of the race's time, so its first steps pull
+such a guess to the barrier's centre, and the long solve then spends most of its iterations
+at one barrier value (mu = 10^-3.8) with huge steps cut to a fraction, its count chaotic in
+the linear solver's round-off (MUMPS's ordering: the hour 141 iterations with "auto", 54
+with "amd"). Started at 1e-5 the hour and the 100 km stay near the guess; the constraints'
+block always regularised (``perturb_always_cd``, where IPOPT's default regularises only a
+matrix it finds singular) keeps the coarse solves of the 20 and 50 km from wandering instead.
+Measured, compiled, two or three orderings each (benchmarks/README.md, "Long events
+started near their guess"): the hour 141/54 -> 36/36/36 iterations, the hour at 80 kg 69/106
+-> 34/34, 100 km 186/154 -> 51/51, 50 km 61 -> 64/65, 50 km at CP 440 W 67 -> 63, 20 km 48
+-> 49; each answer within 1e-6 s or 1e-4 m of before. Not for the 4 km (its guess is not
+rolled out): unchanged, 37 iterations."""
+
+
+def cold_options(settings: Any, statement: OptimalControlProblem) -> dict[str, Any]:
+    """IPOPT's options for a cold solve of ``statement``.
+
+    ``settings.options()`` (an :class:`pacing.optimal.optimizer.IpoptSettings`), with
+    :data:`FEASIBLE_GUESS_OPTIONS` if the statement's guess is feasible.
+    """
+    options = settings.options()
+    if statement.feasible_guess:
+        options["ipopt"].update(FEASIBLE_GUESS_OPTIONS)
+    return options
 
 
 def starts_coarse(statement: OptimalControlProblem, method: Collocation) -> bool:
