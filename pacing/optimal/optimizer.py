@@ -70,8 +70,8 @@ PIVOT_ORDERS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 
 """MUMPS's fill-reducing orderings of the KKT matrix, by name (IPOPT's ``mumps_pivot_order``);
 "auto" lets MUMPS choose (METIS where it has it). The ordering changes the pivots and so the
 round-off of every step: measured, "amd" solved the team pursuit's NLP in 42 iterations of
-40-50 ms where "auto" took 42 of 55-70 ms expanded and 104 unexpanded, but the hour in 179
-iterations where "auto" took 77, and the 4 km pursuit alike (35 iterations, 10 % quicker)."""
+40-50 ms where "auto" took 42 of 55-70 ms expanded and 104 unexpanded, the 4 km alike (37); a
+long event's count barely moves with it (:data:`pacing.optimal.warm.FEASIBLE_GUESS_OPTIONS`)."""
 
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 """IPOPT's statuses after CasADi caught a KeyboardInterrupt."""

@@ -90,7 +90,7 @@ def starts_coarse(statement: OptimalControlProblem, method: Collocation) -> bool
     Yes for a race over a distance with a distance phase longer than
     :data:`COARSE_START_FROM_M`, transcribed on the full mesh. Not for a time-limited event
     (the hour): on the coarse mesh its solve wandered for about 600 iterations, where the full
-    mesh's cold solve takes 141 (benchmarks/README.md).
+    mesh's cold solve takes 36 (:data:`FEASIBLE_GUESS_OPTIONS`; benchmarks/README.md).
     """
     if method.coarse or statement.result != "time":
         return False
