@@ -10,6 +10,7 @@ from pacing.optimal.collocation import Collocation
 from pacing.optimal.events import race, time_limited
 from pacing.optimal.mesh import build_mesh, knot_positions
 from pacing.optimal.optimizer import IpoptSettings, PacingOptimizer
+from pacing.optimal.targets import targeted
 from pacing.optimal.warm import interpolated, same_layout
 from pacing.problem import Event, Problem
 
@@ -137,6 +138,9 @@ def test_a_rolled_out_guess_starts_the_cold_solve_near_itself():
     minute = time_limited(Problem(event=Event(distance_m=None, duration_s=60.0)))
     assert long_race.feasible_guess and minute.feasible_guess
     assert not race(KILO).feasible_guess
+    # A target's statement adds a bound its guess need not meet: IPOPT's own start.
+    held = targeted(race, 2000.0, "cp")(Problem(event=Event(distance_m=20000.0)), Collocation())
+    assert not held.feasible_guess
     near = warm.cold_options(IpoptSettings(), long_race)["ipopt"]
     assert near["mu_init"] == warm.FEASIBLE_GUESS_OPTIONS["mu_init"] < 1e-4
     assert near["perturb_always_cd"] == "yes"

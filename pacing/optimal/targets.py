@@ -270,8 +270,10 @@ def targeted(
 
     def build(problem: Problem, method: Collocation) -> OptimalControlProblem:
         statement = base(problem, method)
-        statement = replace(
-            statement, boundary=(*statement.boundary, _target_bound(statement, limit))
+        statement = replace(  # its guess misses the target: IPOPT's own start (not measured)
+            statement,
+            boundary=(*statement.boundary, _target_bound(statement, limit)),
+            feasible_guess=False,
         )
         if goal == "margin":
             floor = default_floor(problem) if floor_w is None else floor_w
