@@ -107,10 +107,10 @@ class TeamOptimizer(PacingOptimizer):
 
     AUTO_COMPILES = True
     """``IpoptSettings(compile="auto")`` compiles a team's NLP on a cache miss when there is a
-    compiler: the compile (26-38 s for the built-in squad, once per squad size, power-limit
-    models, event and track) costs about twice what expanding the NLP for the VM does
-    (15-19 s), but once: the compiled NLP then builds in a tenth of a second at every run, and
-    solves a little faster."""
+    compiler: the compile (about 17 s for the built-in squad at gcc's ``-Og``, once per squad
+    size, power-limit models, event and track) costs about what expanding the NLP for the VM
+    does (15-19 s), but once: the compiled NLP then builds in a tenth of a second at every run,
+    and solves a little faster."""
     COARSE_START = False
     """A team's statement has no coarse mesh (:func:`pacing.optimal.warm.coarse_start`)."""
     WARM_START_OPTIONS = TEAM_WARM_START_OPTIONS
