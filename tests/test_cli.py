@@ -302,9 +302,7 @@ def test_a_ctrl_c_in_a_callback_python_cannot_raise_from_is_silent():
         "    weakref.ref(Lock(), lambda _: 1 / 0)  # any other error is still reported\n"
         "print(received == [signal.SIGINT], sys.unraisablehook is sys.__unraisablehook__)\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), check=True
-    )
+    done = _python(code)
     assert done.stdout.strip() == "True True"
     assert "KeyboardInterrupt" not in done.stderr
     assert "ZeroDivisionError" in done.stderr
@@ -317,14 +315,19 @@ def test_importing_the_command_loads_no_heavy_library():
         "heavy = {'numpy', 'casadi', 'matplotlib', 'fitdecode'} & set(sys.modules)\n"
         "print(sorted(heavy))\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), check=True
-    )
+    done = _python(code)
     assert done.stdout.strip() == "[]"
 
 
 def _env():
     return {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+def _python(code: str) -> subprocess.CompletedProcess:
+    """``code`` run by a fresh interpreter on this checkout (its output as text)."""
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), check=True
+    )
 
 
 def test_broken_pipe_is_quiet(tmp_path):
@@ -926,7 +929,5 @@ def test_printing_a_teams_pull_off_loads_no_plotting_library():
         "print(_pull_off_line(types.SimpleNamespace(riders=[rider] * 4)))\n"
         "print(sorted({'matplotlib', 'pacing.report'} & set(sys.modules)))\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=_env(), check=True
-    )
+    done = _python(code)
     assert done.stdout.splitlines() == ["Nobody pulls off: all 4 riders finish.", "[]"]

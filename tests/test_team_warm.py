@@ -1,24 +1,13 @@
 """The team search's warm starts and its batches (issue 29, item 4; issue 23, item 7)."""
 
 import pytest
+import test_team_search
 
-import pacing
-from pacing.optimal.collocation import Collocation
-from pacing.optimal.optimizer import IpoptSettings
 from pacing.team.moves import change_moves, end_moves
-from pacing.team.optimizer import TeamOptimizer, default_plan
 from pacing.team.search import BATCH, optimize_team
 from pacing.team.workers import Workers
 
-FAST = IpoptSettings(pivot_order="amd", compile="no", expand=True)  # as test_team_search's
-MESH = Collocation(intervals=16)
-
-
-@pytest.fixture(scope="module")
-def short():
-    problem = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
-    optimizer = TeamOptimizer(problem, MESH, solver=FAST)
-    return problem, optimizer, optimizer.solve(plan=default_plan(problem))
+short = test_team_search.short  # the fixture: the 2 km squad and its default plan, solved
 
 
 def test_a_warm_start_from_a_neighbour_finds_the_cold_start_s_finish(short):
