@@ -27,15 +27,18 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import shutil
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 
 import casadi as ca
+import numpy as np
 
 __all__ = [
     "COMPILER",
@@ -75,11 +78,93 @@ def compiler_identity(path: str) -> str:
 
 
 def generate(file_name: str, functions: Sequence[ca.Function], directory: str) -> str:
-    """``functions`` written as C into ``directory`` as ``file_name``; the source's path."""
-    generator = ca.CodeGenerator(file_name)
+    """``functions`` written as C into ``directory`` as ``file_name``; the source's path.
+
+    Without CasADi's comments (``verbose`` off: they repeat every index list, and made the
+    hour's Jacobian 15.3 MB of C instead of 9.4), and with the large integer arrays in
+    binary files beside it (:func:`_binary_arrays`).
+    """
+    generator = ca.CodeGenerator(file_name, {"verbose": False})
     for function in functions:
         generator.add(function)
-    return generator.generate(directory + os.sep)
+    source = generator.generate(directory + os.sep)
+    _binary_arrays(source)
+    return source
+
+
+BINARY_ARRAY_ELEMENTS = 4096
+"""Integer arrays of the generated C from this many elements on are written as binary files
+that the assembler includes (``.incbin``), not as C initialisers that gcc parses: the index
+lists and sparsity patterns of a long event's NLP, 1.2 million numbers in the hour's
+Jacobian, on which gcc spent 2.7 of its 4.7 s (benchmarks/README.md, "Compiled NLP: the
+index arrays as binary")."""
+
+_INTEGER_ARRAY = re.compile(
+    r"^static const casadi_int (casadi_\w+)\[(\d+)\] = \n  \{([^}]*)\};\n", re.MULTILINE
+)
+
+
+def _binary_arrays(source: str) -> int:
+    """Move ``source``'s large integer arrays into binary files beside it; how many.
+
+    Each array of :data:`BINARY_ARRAY_ELEMENTS` or more becomes a file of its values as
+    ``casadi_int`` (64-bit, this machine's byte order) and, in the C, an ``extern``
+    declaration bound to a hidden symbol that a top-level ``asm`` defines in ``.rodata``
+    with ``.incbin``: the same bytes the initialiser gave, without gcc parsing them. Only on
+    Linux (ELF, GNU as) and where the directory's path can be quoted for the assembler;
+    elsewhere the source is left as CasADi wrote it.
+    """
+    directory = os.path.dirname(os.path.abspath(source))
+    if not sys.platform.startswith("linux") or any(c in directory for c in '"\\\n'):
+        return 0
+    with open(source, encoding="utf-8") as handle:
+        text = handle.read()
+    stem = re.sub(r"\W", "_", os.path.splitext(os.path.basename(source))[0])
+    moved: list[str] = []
+
+    def binary(match: re.Match[str]) -> str:
+        name, size = match.group(1), int(match.group(2))
+        values = _integers(match.group(3), size) if size >= BINARY_ARRAY_ELEMENTS else None
+        if values is None:
+            return match.group(0)
+        symbol = f"pacing_array_{stem}_{len(moved)}"
+        path = os.path.join(directory, f"{symbol}.bin")
+        values.tofile(path)
+        moved.append(_incbin(symbol, path, values.nbytes))
+        return f'extern const casadi_int {name}[{size}] __asm__("{symbol}");\n'
+
+    text = _INTEGER_ARRAY.sub(binary, text)
+    if moved:
+        check = "typedef char pacing_array_check[sizeof(casadi_int) == 8 ? 1 : -1];\n"
+        with open(source, "w", encoding="utf-8") as handle:
+            handle.write(text + check + "".join(moved))
+    return len(moved)
+
+
+def _integers(body: str, size: int) -> np.ndarray | None:
+    """The ``size`` comma-separated integers of an initialiser's ``body``, or None."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)  # numpy's word for "not all read"
+        try:
+            values = np.fromstring(body, dtype=np.int64, sep=",")
+        except (ValueError, DeprecationWarning):
+            return None
+    return values if values.size == size else None
+
+
+def _incbin(symbol: str, path: str, size: int) -> str:
+    """A top-level ``asm`` that defines the hidden read-only ``symbol`` as ``path``'s bytes."""
+    lines = (
+        ".pushsection .rodata",
+        ".balign 8",
+        f".hidden {symbol}",
+        f".type {symbol}, @object",
+        f".size {symbol}, {size}",
+        f"{symbol}:",
+        f'.incbin \\"{path}\\"',
+        ".popsection",
+    )
+    return "__asm__(" + " ".join(f'"{line}\\n"' for line in lines) + ");\n"
 
 
 # --------------------------------------------------------------------------------------------

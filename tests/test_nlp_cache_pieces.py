@@ -52,19 +52,26 @@ def test_the_told_nlp_has_the_same_hessian_and_jacobian():
                                    rtol=1e-12, atol=0.0)  # fmt: skip
 
 
-def test_the_sources_are_three_pieces_and_the_told_ones_smaller(tmp_path):
+def test_the_sources_are_four_pieces_and_the_told_ones_smaller(tmp_path):
     transcription = _optimizer("no").transcription
     nlp, key = transcription.nlp, nlp_cache.nlp_key(transcription.nlp)
     told = nlp_cache._sources(nlp, key, str(tmp_path / "told"), transcription.derivative_nlp)
     plain = nlp_cache._sources(nlp, key, str(tmp_path / "plain"))
     names = [Path(s).name for s in told]
-    assert names == ["pacing_part_hessian.c", "pacing_part_jacobian.c", "pacing_part_rest.c"]
-    hessian, jacobian, rest = (Path(s).read_text() for s in told)
+    assert names == [
+        "pacing_part_hessian.c",
+        "pacing_part_jacobian.c",
+        "pacing_part_gradient.c",
+        "pacing_part_rest.c",
+    ]
+    hessian, jacobian, gradient, rest = (Path(s).read_text() for s in told)
     assert "nlp_hess_l" in hessian and "nlp_jac_g" not in hessian
     assert "nlp_jac_g" in jacobian and "nlp_hess_l" not in jacobian
-    for name in ("nlp_grad", "nlp_grad_f", "nlp_g", "nlp_f", nlp_cache._marker(key)):
+    assert "int nlp_grad(" in gradient and "nlp_jac_g" not in gradient
+    for name in ("nlp_grad_f", "nlp_g", "nlp_f", nlp_cache._marker(key)):
         assert f"int {name}(" in rest
-    assert "nlp_hess_l" not in rest and "nlp_jac_g(" not in rest
+    for name in ("nlp_hess_l(", "nlp_jac_g(", "nlp_grad("):
+        assert name not in rest
     for mine, theirs in zip(told[:2], plain[:2], strict=True):
         assert Path(mine).stat().st_size < Path(theirs).stat().st_size
 
@@ -89,11 +96,12 @@ def test_the_hessians_piece_gets_its_own_flags(monkeypatch):
         return library
 
     monkeypatch.setattr(nlp_cache._gcc, "compile_library", record)
-    sources = ["d/pacing_part_hessian.c", "d/pacing_part_jacobian.c", "d/pacing_part_rest.c"]
-    nlp_cache._compile("gcc", sources, "d/lib.so")
+    names = ("hessian", "jacobian", "gradient", "rest")
+    nlp_cache._compile("gcc", [f"d/pacing_part_{n}.c" for n in names], "d/lib.so")
     assert seen == {
         "pacing_part_hessian.c": nlp_cache.HESSIAN_FLAGS,
         "pacing_part_jacobian.c": nlp_cache.COMPILER_FLAGS,
+        "pacing_part_gradient.c": nlp_cache.GRADIENT_FLAGS,
         "pacing_part_rest.c": nlp_cache.COMPILER_FLAGS,
     }
 

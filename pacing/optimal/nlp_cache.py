@@ -71,6 +71,7 @@ __all__ = [
     "COMPILER_FLAGS",
     "COMPILE_MODES",
     "COMPILE_TIMEOUT_S",
+    "GRADIENT_FLAGS",
     "HESSIAN_FLAGS",
     "LOCK_STALE_S",
     "LOCK_WAIT_S",
@@ -99,13 +100,11 @@ AUTO_COMPILE_VARIABLES = 20_000
 """Variables from which ``"auto"`` compiles a single rider's NLP on a cache miss, at once.
 
 The VM's solve grows with the NLP's size and iterations (about 16 microseconds of CPU per
-variable and iteration, the compiled solve 5-7), the compile far less (gcc on the interval
-functions' code: 6-8 s of CPU from the 4 km to the 20 km, 14 s for the hour, with 0.5-3.6 s
-of generation). Measured on 2 cores (benchmarks/README.md, "Compile what pays"): the 4 km
-(3,127 variables) solves in the VM in 1.8 s of CPU against 5.9 + 0.5 compiled; the default
-rider's hour (33,721) in 18.8 s against 14.2 + 3.6 + 6.5 at 33 iterations, and the built-in
-hour needs 101-141 iterations (164 s in the VM under load), where the compile pays 2-3
-times over."""
+variable and iteration, the compiled solve 5-7), the compile far less (the hour's gcc took
+14 s of CPU, about 7 s since its index arrays are binary: :data:`pacing._gcc.
+BINARY_ARRAY_ELEMENTS`). Measured on 2 cores (benchmarks/README.md, "Compile what pays"):
+the 4 km (3,127 variables) solves in the VM in 1.8 s of CPU against 5.9 + 0.5 compiled; the
+default rider's hour (33,721) in 18.8 s against 14.2 + 3.6 + 6.5 at 33 iterations."""
 
 CACHE_ENV = _cache_files.CACHE_ENV
 """Environment variable naming the cache directory (overrides the platform's place)."""
@@ -125,6 +124,13 @@ at ``-O1`` and ``-Og``, 18.6 ms at ``-O0``. The 4 km's: 1.42 ms at ``-Og``, 4.00
 ``-O0`` (benchmarks/README.md, "gcc's -Og"). The same flags as :data:`COMPILER_FLAGS` now;
 kept apart because the Hessian's piece is the one whose compile time the flags move most."""
 
+GRADIENT_FLAGS: tuple[str, ...] = ("-O0",)
+"""Flags given to gcc for the gradient's piece (``nlp_grad``, the Lagrangian's gradient in
+``x`` and ``p``, which IPOPT's interface in CasADi evaluates once a solve, for ``lam_p``).
+The team pursuit's took 6.0 s of gcc's CPU at ``-Og`` against 2.7 s at ``-O0``, as much as
+the Hessian's; one evaluation 10.0 ms against 17.6 ms (benchmarks/README.md, "Compiled NLP:
+the index arrays as binary")."""
+
 COMPILE_TIMEOUT_S = 900.0
 """Longest a compile may take [s] (the default NLP takes 5-9 s): past it gcc is stopped,
 nothing is stored and the NLP runs in the VM."""
@@ -136,9 +142,12 @@ SUFFIX = ".dll" if sys.platform == "win32" else ".so"
 _MARKER = "pacing_nlp_"
 _HESSIAN = "nlp_hess_l"
 _JACOBIAN = "nlp_jac_g"
+_GRADIENT = "nlp_grad"
 _HESSIAN_SOURCE = "pacing_part_hessian.c"
 _JACOBIAN_SOURCE = "pacing_part_jacobian.c"
+_GRADIENT_SOURCE = "pacing_part_gradient.c"
 _REST_SOURCE = "pacing_part_rest.c"
+_PIECES = (_HESSIAN_SOURCE, _JACOBIAN_SOURCE, _GRADIENT_SOURCE, _REST_SOURCE)
 _UNAVAILABLE: list[str] = []
 """Why this process compiles no NLP (no gcc, a failed compile), once it is known."""
 CHECKSUM_SUFFIX = _cache_files.CHECKSUM_SUFFIX
@@ -192,7 +201,7 @@ def nlp_key(nlp: dict[str, ca.MX]) -> str:
     digest = hashlib.sha256(graph.serialize().encode())
     compiler = _compiler()
     identity = _gcc.compiler_identity(compiler) if compiler else "no compiler"
-    flags = (*COMPILER_FLAGS, "hessian", *HESSIAN_FLAGS)
+    flags = (*COMPILER_FLAGS, "hessian", *HESSIAN_FLAGS, "gradient", *GRADIENT_FLAGS)
     for part in (ca.__version__, identity, *flags, sys.platform, platform.machine()):
         digest.update(b"\0" + part.encode())
     digest.update(b"\0" + FORMAT.encode())
@@ -271,33 +280,41 @@ def cached_library(key: str) -> str | None:
 def _sources(
     nlp: dict[str, ca.MX], key: str, directory: str, derivatives: dict[str, ca.MX] | None = None
 ) -> list[str]:
-    """The NLP's functions as C in ``directory``: the Hessian, the Jacobian, the rest.
+    """The NLP's functions as C in ``directory``: the Hessian, the Jacobian, the gradient, the rest.
 
-    Three files, so that gcc compiles them in parallel. The functions are what IPOPT's
+    Four files, so that gcc compiles them in parallel. The functions are what IPOPT's
     interface in CasADi needs (its ``generate_dependencies``), from an unexpanded ``nlpsol``
     of the NLP; the Hessian of the Lagrangian and the constraints' Jacobian from one of
     ``derivatives`` if given (:attr:`pacing.optimal.transcription.Transcription.
-    derivative_nlp`: the same values and derivatives in x, from far smaller code), the rest,
-    with ``lam_p``'s gradient, from ``nlp`` itself.
+    derivative_nlp`: the same values and derivatives in x, from far smaller code), the
+    gradient (``lam_p``'s) and the rest from ``nlp`` itself.
     """
     written = {os.path.basename(s): s for s in _pieces(nlp, key, directory, derivatives)}
-    return [written[name] for name in (_HESSIAN_SOURCE, _JACOBIAN_SOURCE, _REST_SOURCE)]
+    return [written[name] for name in _PIECES]
 
 
 def _pieces(
     nlp: dict[str, ca.MX], key: str, directory: str, derivatives: dict[str, ca.MX] | None = None
 ) -> Iterator[str]:
-    """The pieces of :func:`_sources`, each written when asked for: the Jacobian first.
+    """The pieces of :func:`_sources`, each written when asked for: the Hessian first.
 
     So that gcc starts on a piece while the next is generated (:func:`pacing._gcc.
-    compile_library`), the longest compile first: the Jacobian's (the team pursuit's
-    took 6.6 s of gcc's CPU at ``-Og``, the Hessian's 5.4 s).
+    compile_library`), the longest compiles first: the Hessian's (the quickest to generate;
+    the hour's took 3.3 s of gcc's CPU at ``-Og``, the team pursuit's 6.7 s) and the
+    Jacobian's (2.4 and 6.8 s), then the gradient's, then the rest's. The last two come from
+    an IPOPT of ``nlp`` that builds no Hessian (``limited-memory``: its exact one would be
+    thrown away), made while gcc compiles the first two (benchmarks/README.md, "Compiled
+    NLP: the index arrays as binary").
     """
-    solver = ca.nlpsol("pacing_codegen", "ipopt", nlp, {"expand": False})
-    told = solver if derivatives is None else ca.nlpsol("pacing_told", "ipopt", derivatives)
-    yield _gcc.generate(_JACOBIAN_SOURCE, [told.get_function(_JACOBIAN)], directory)
+    told = ca.nlpsol("pacing_told", "ipopt", derivatives or nlp, {"expand": False})
     yield _gcc.generate(_HESSIAN_SOURCE, [told.get_function(_HESSIAN)], directory)
-    names = [n for n in solver.get_function() if n not in (_HESSIAN, _JACOBIAN)]
+    yield _gcc.generate(_JACOBIAN_SOURCE, [told.get_function(_JACOBIAN)], directory)
+    solver = told
+    if derivatives is not None:
+        without = {"expand": False, "ipopt.hessian_approximation": "limited-memory"}
+        solver = ca.nlpsol("pacing_codegen", "ipopt", nlp, without)
+    yield _gcc.generate(_GRADIENT_SOURCE, [solver.get_function(_GRADIENT)], directory)
+    names = [n for n in solver.get_function() if n not in (_HESSIAN, _JACOBIAN, _GRADIENT)]
     rest = [solver.oracle(), *(solver.get_function(n) for n in names)]
     yield _gcc.generate(_REST_SOURCE, [*rest, ca.Function(_marker(key), [], [])], directory)
 
@@ -323,13 +340,9 @@ def _compile(compiler: str, sources: Iterable[str], library: str) -> None:
 
 
 def _piece_flags(source: str) -> tuple[str, ...]:
-    """The gcc flags of the piece ``source``: :data:`HESSIAN_FLAGS` for the Hessian's."""
-    return HESSIAN_FLAGS if _is_hessian(source) else COMPILER_FLAGS
-
-
-def _is_hessian(source: str) -> bool:
-    """Whether ``source`` is the Hessian's piece (:func:`_sources`)."""
-    return os.path.basename(source) == _HESSIAN_SOURCE
+    """The gcc flags of the piece ``source``: its own, else :data:`COMPILER_FLAGS`."""
+    own = {_HESSIAN_SOURCE: HESSIAN_FLAGS, _GRADIENT_SOURCE: GRADIENT_FLAGS}
+    return own.get(os.path.basename(source), COMPILER_FLAGS)
 
 
 def build_library(
