@@ -50,8 +50,9 @@ SUBDIRECTORY = "functions"
 """The compiled functions' directory, inside the cache directory."""
 PREFIX = "function-"
 """Name of an entry's library, before its key."""
-FORMAT = "1"
-"""Version of this cache's layout, part of every key: a change of layout rebuilds."""
+FORMAT = "2"
+"""Version of this cache's layout and of the C it is built from, part of every key: a change
+rebuilds ("2": the generated C without comments, its large arrays binary)."""
 SUFFIX = ".dll" if sys.platform == "win32" else ".so"
 _MARKER = "pacing_function_"
 

@@ -4,10 +4,11 @@ Both users of compiled code go through it with their own flags and time limits: 
 and sweeps of the simulator (:mod:`pacing.integrate.rollout`, gcc ``-O3`` or ``-O2``; the
 roll-outs kept in the cache directory by :mod:`pacing._function_cache`, a sweep or a function
 the cache cannot keep compiled in a private temporary directory that is gone once the library
-is loaded) and the compiled NLP cache (:mod:`pacing.optimal.nlp_cache`, ``-Og``, its libraries
-kept in the cache directory).
+is loaded) and the compiled NLP cache (:mod:`pacing.optimal.nlp_cache`, ``-Og``, its gradient's
+piece ``-O0``, its libraries kept in the cache directory).
 
-- :func:`generate`: functions written as one C file by ``casadi.CodeGenerator``;
+- :func:`generate`: functions written as one C file by ``casadi.CodeGenerator``, its large
+  integer arrays (on Linux) as binary files beside it that the assembler includes;
 - :func:`compile_library`: sources compiled into a shared library within a time limit
   (one source in one gcc call, several compiled in parallel, each from the moment it is
   written, and then linked);
@@ -26,6 +27,7 @@ KeyboardInterrupt, never a fall-back.
 from __future__ import annotations
 
 import functools
+import hashlib
 import os
 import re
 import shutil
@@ -39,6 +41,8 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 
 import casadi as ca
 import numpy as np
+
+from pacing import _atomic
 
 __all__ = [
     "COMPILER",
@@ -82,15 +86,25 @@ def generate(file_name: str, functions: Sequence[ca.Function], directory: str) -
 
     Without CasADi's comments (``verbose`` off: they repeat every index list, and made the
     hour's Jacobian 15.3 MB of C instead of 9.4), and with the large integer arrays in
-    binary files beside it (:func:`_binary_arrays`).
+    binary files beside it (:func:`_binary_arrays`); each file written whole
+    (:func:`pacing._atomic.atomic_write`).
     """
     generator = ca.CodeGenerator(file_name, {"verbose": False})
     for function in functions:
         generator.add(function)
-    source = generator.generate(directory + os.sep)
-    _binary_arrays(source)
+    stem = re.sub(r"\W", "_", os.path.splitext(file_name)[0])
+    text, arrays = _binary_arrays(generator.dump(), directory, stem)
+    os.makedirs(directory, exist_ok=True)  # as CasADi's own ``generate`` does
+    for path, data in arrays:
+        _atomic.atomic_write(path, data)
+    source = os.path.join(directory, file_name)
+    _atomic.atomic_write(source, _C_OPEN + text + _C_CLOSE)
     return source
 
+
+_C_OPEN = '#ifdef __cplusplus\nextern "C" {\n#endif\n\n'
+_C_CLOSE = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+"""What ``casadi.CodeGenerator.generate`` writes around the code of its ``dump``."""
 
 BINARY_ARRAY_ELEMENTS = 4096
 """Integer arrays of the generated C from this many elements on are written as binary files
@@ -104,47 +118,47 @@ _INTEGER_ARRAY = re.compile(
 )
 
 
-def _binary_arrays(source: str) -> int:
-    """Move ``source``'s large integer arrays into binary files beside it; how many.
+def _binary_arrays(text: str, directory: str, stem: str) -> tuple[str, list[tuple[str, bytes]]]:
+    """``text`` (C) with its large integer arrays moved out; the files to write for them.
 
     Each array of :data:`BINARY_ARRAY_ELEMENTS` or more becomes a file of its values as
-    ``casadi_int`` (64-bit, this machine's byte order) and, in the C, an ``extern``
-    declaration bound to a hidden symbol that a top-level ``asm`` defines in ``.rodata``
-    with ``.incbin``: the same bytes the initialiser gave, without gcc parsing them. Only on
-    Linux (ELF, GNU as) and where the directory's path can be quoted for the assembler;
-    elsewhere the source is left as CasADi wrote it.
+    ``casadi_int`` (64-bit, this machine's byte order), named by ``stem`` and its bytes'
+    hash (two sources in one directory never share one), and, in the C, an ``extern``
+    declaration bound to a local, hidden symbol that a top-level ``asm`` defines in
+    ``.rodata`` with ``.incbin``: the same bytes the initialiser gave, without gcc parsing
+    them. Only on Linux (ELF, GNU as) and where the directory's absolute path is printable
+    and has no double quote or backslash (so that the assembler takes it quoted); elsewhere
+    ``text`` is left as CasADi wrote it.
     """
-    directory = os.path.dirname(os.path.abspath(source))
-    if not sys.platform.startswith("linux") or any(c in directory for c in '"\\\n'):
-        return 0
-    with open(source, encoding="utf-8") as handle:
-        text = handle.read()
-    stem = re.sub(r"\W", "_", os.path.splitext(os.path.basename(source))[0])
-    moved: list[str] = []
+    directory = os.path.abspath(directory)
+    linux = sys.platform.startswith("linux")
+    if not linux or not directory.isprintable() or any(c in directory for c in '"\\'):
+        return text, []
+    arrays: list[tuple[str, bytes]] = []
 
     def binary(match: re.Match[str]) -> str:
         name, size = match.group(1), int(match.group(2))
         values = _integers(match.group(3), size) if size >= BINARY_ARRAY_ELEMENTS else None
         if values is None:
             return match.group(0)
-        symbol = f"pacing_array_{stem}_{len(moved)}"
+        data = values.tobytes()
+        symbol = f"pacing_array_{stem}_{hashlib.sha256(data).hexdigest()[:16]}"
         path = os.path.join(directory, f"{symbol}.bin")
-        values.tofile(path)
-        moved.append(_incbin(symbol, path, values.nbytes))
-        return f'extern const casadi_int {name}[{size}] __asm__("{symbol}");\n'
+        arrays.append((path, data))
+        return f'extern const casadi_int {name}[{size}] __asm__("{symbol}");\n' + _incbin(
+            symbol, path, len(data)
+        )
 
     text = _INTEGER_ARRAY.sub(binary, text)
-    if moved:
-        check = "typedef char pacing_array_check[sizeof(casadi_int) == 8 ? 1 : -1];\n"
-        with open(source, "w", encoding="utf-8") as handle:
-            handle.write(text + check + "".join(moved))
-    return len(moved)
+    if arrays:
+        text += "typedef char pacing_array_check[sizeof(casadi_int) == 8 ? 1 : -1];\n"
+    return text, arrays
 
 
 def _integers(body: str, size: int) -> np.ndarray | None:
     """The ``size`` comma-separated integers of an initialiser's ``body``, or None."""
     with warnings.catch_warnings():
-        warnings.simplefilter("error", DeprecationWarning)  # numpy's word for "not all read"
+        warnings.simplefilter("error", DeprecationWarning)  # older numpy's "not all read"
         try:
             values = np.fromstring(body, dtype=np.int64, sep=",")
         except (ValueError, DeprecationWarning):
@@ -153,12 +167,12 @@ def _integers(body: str, size: int) -> np.ndarray | None:
 
 
 def _incbin(symbol: str, path: str, size: int) -> str:
-    """A top-level ``asm`` that defines the hidden read-only ``symbol`` as ``path``'s bytes."""
+    """A top-level ``asm`` that defines the local read-only ``symbol`` as ``path``'s bytes."""
     lines = (
         ".pushsection .rodata",
-        ".balign 8",
+        ".balign 16",
         f".hidden {symbol}",
-        f".type {symbol}, @object",
+        f".type {symbol}, STT_OBJECT",
         f".size {symbol}, {size}",
         f"{symbol}:",
         f'.incbin \\"{path}\\"',

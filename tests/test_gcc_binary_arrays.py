@@ -62,9 +62,29 @@ def test_small_arrays_stay_as_casadi_wrote_them(tmp_path):
     assert np.array_equal(np.asarray(compiled(x)).ravel(), 2 * x[order])
 
 
+@LINUX
+@pytest.mark.parametrize("size", [_gcc.BINARY_ARRAY_ELEMENTS - 1, _gcc.BINARY_ARRAY_ELEMENTS])
+def test_the_threshold_is_the_arrays_length(tmp_path, size):
+    source = _gcc.generate("shuffle.c", [_shuffle(size)[0]], str(tmp_path))
+    moved = [np.fromfile(b, dtype=np.int64) for b in tmp_path.glob("*.bin")]
+    assert any(a.size == size for a in moved) == (size >= _gcc.BINARY_ARRAY_ELEMENTS)
+    assert (".incbin" in _text(source)) == (size >= _gcc.BINARY_ARRAY_ELEMENTS)
+
+
+@pytest.mark.parametrize("body", ["1, 2, x", "1, 2", "1, 2, 3, 4", "1.5, 2, 3", ""])
+def test_a_body_that_is_not_its_size_in_integers_is_not_moved(body):
+    assert _gcc._integers(body, 3) is None
+
+
+def test_a_body_of_integers_is_read_whole():
+    values = _gcc._integers("0, 1, 2,\n  -3, 4611686018427387904", 5)
+    assert values is not None and values.tolist() == [0, 1, 2, -3, 2**62]
+
+
 @NEEDS_GCC
-def test_a_directory_the_assembler_cannot_quote_keeps_the_c_initialisers(tmp_path):
-    directory = tmp_path / 'a "quoted" place'
+@pytest.mark.parametrize("name", ['a "quoted" place', "a \\ place", "a\nplace", "a\rplace"])
+def test_a_directory_the_assembler_cannot_quote_keeps_the_c_initialisers(tmp_path, name):
+    directory = tmp_path / name
     directory.mkdir()
     function, order = _shuffle()
     source, compiled = _library(directory, function)

@@ -5,12 +5,14 @@ the test's own.
 """
 
 import shutil
+import sys
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pytest
 
+from pacing import _gcc
 from pacing.optimal import nlp_cache
 from pacing.optimal.optimizer import Collocation, IpoptSettings, PacingOptimizer
 from pacing.problem import Event, Problem
@@ -88,7 +90,26 @@ def test_a_library_with_told_pieces_gives_the_vms_optimum_and_multipliers():
     assert np.allclose(a.raw["lam_p"], b.raw["lam_p"], rtol=1e-6, atol=1e-9)
 
 
-def test_the_hessians_piece_gets_its_own_flags(monkeypatch):
+@NEEDS_GCC
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="binary arrays: Linux only")
+def test_a_library_with_its_index_arrays_binary_gives_the_vms_optimum(monkeypatch):
+    """The coarse NLP's arrays are small: with the threshold at 16 the pieces move some (its
+    gradient's only large array is zero-initialised, ``{0}``, and stays)."""
+    monkeypatch.setattr(_gcc, "BINARY_ARRAY_ELEMENTS", 16)
+    moved, incbin = [], _gcc._incbin
+    monkeypatch.setattr(_gcc, "_incbin", lambda *args: moved.append(args[0]) or incbin(*args))
+    compiled, vm = _optimizer("yes"), _optimizer("no")
+    assert compiled.library is not None
+    pieces = {symbol.split("_part_")[1].split("_")[0] for symbol in moved}
+    assert pieces == {"hessian", "jacobian", "rest"}
+    a, b = compiled.solve(), vm.solve()
+    assert a.success and b.success and a.solver.compiled
+    assert a.finish_time_s == pytest.approx(b.finish_time_s, rel=1e-10)
+    assert np.allclose(a.raw["x"], b.raw["x"], rtol=1e-8, atol=1e-8)
+    assert np.allclose(a.raw["lam_p"], b.raw["lam_p"], rtol=1e-6, atol=1e-9)
+
+
+def test_the_hessian_and_gradient_pieces_get_their_own_flags(monkeypatch):
     seen = {}
 
     def record(sources, library, *, flags, timeout_s, gcc, source_flags):

@@ -104,7 +104,7 @@ variable and iteration, the compiled solve 5-7), the compile far less (the hour'
 14 s of CPU, about 7 s since its index arrays are binary: :data:`pacing._gcc.
 BINARY_ARRAY_ELEMENTS`). Measured on 2 cores (benchmarks/README.md, "Compile what pays"):
 the 4 km (3,127 variables) solves in the VM in 1.8 s of CPU against 5.9 + 0.5 compiled; the
-default rider's hour (33,721) in 18.8 s against 14.2 + 3.6 + 6.5 at 33 iterations."""
+default rider's hour (33,721) in 18.8 s against 14.2 + 3.6 + 6.5 at 33 iterations (then)."""
 
 CACHE_ENV = _cache_files.CACHE_ENV
 """Environment variable naming the cache directory (overrides the platform's place)."""
@@ -127,7 +127,7 @@ kept apart because the Hessian's piece is the one whose compile time the flags m
 GRADIENT_FLAGS: tuple[str, ...] = ("-O0",)
 """Flags given to gcc for the gradient's piece (``nlp_grad``, the Lagrangian's gradient in
 ``x`` and ``p``, which IPOPT's interface in CasADi evaluates once a solve, for ``lam_p``).
-The team pursuit's took 6.0 s of gcc's CPU at ``-Og`` against 2.7 s at ``-O0``, as much as
+The team pursuit's took 6.0-6.5 s of gcc's CPU at ``-Og`` against 2.7 s at ``-O0``, as much as
 the Hessian's; one evaluation 10.0 ms against 17.6 ms (benchmarks/README.md, "Compiled NLP:
 the index arrays as binary")."""
 
@@ -135,8 +135,9 @@ COMPILE_TIMEOUT_S = 900.0
 """Longest a compile may take [s] (the default NLP takes 5-9 s): past it gcc is stopped,
 nothing is stored and the NLP runs in the VM."""
 
-FORMAT = "2"
-"""Version of this cache's layout, part of every key: a change of layout rebuilds."""
+FORMAT = "3"
+"""Version of this cache's layout and of the C it is built from, part of every key: a change
+rebuilds ("3": four pieces, the C without comments, its large arrays binary)."""
 
 SUFFIX = ".dll" if sys.platform == "win32" else ".so"
 _MARKER = "pacing_nlp_"

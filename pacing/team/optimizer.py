@@ -107,7 +107,7 @@ class TeamOptimizer(PacingOptimizer):
 
     AUTO_COMPILES = True
     """``IpoptSettings(compile="auto")`` compiles a team's NLP on a cache miss when there is a
-    compiler: the compile (about 17 s for the built-in squad at gcc's ``-Og``, once per squad
+    compiler: the compile (about 12 s for the built-in squad on 2 cores, once per squad
     size, power-limit models, event and track) costs about what expanding the NLP for the VM
     does (15-19 s), but once: the compiled NLP then builds in a tenth of a second at every run,
     and solves a little faster."""
