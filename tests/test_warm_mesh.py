@@ -76,6 +76,22 @@ def test_the_fine_solve_from_the_coarse_optimum_finds_the_cold_optimum(kilo_coar
     assert started.nodes["w_prime_balance_j"].min() >= -1e-3
 
 
+@pytest.mark.parametrize("tolerance", [1e-8, 1e-3])
+def test_the_coarse_solve_stops_at_its_own_tolerance_or_a_looser_one(monkeypatch, tolerance):
+    seen = []
+    solve = PacingOptimizer.solve
+
+    def recorded(self, *args, **kwargs):
+        seen.append((self.method.coarse, self.settings.tolerance))
+        return solve(self, *args, **kwargs)
+
+    monkeypatch.setattr(PacingOptimizer, "solve", recorded)
+    monkeypatch.setattr(warm, "COARSE_START_FROM_M", 500.0)
+    settings = IpoptSettings(tolerance=tolerance)
+    PacingOptimizer(KILO, Collocation(intervals=40), solver=settings).solve()
+    assert seen == [(False, tolerance), (True, max(warm.COARSE_TOLERANCE, tolerance))]
+
+
 def test_a_short_race_never_starts_coarse(monkeypatch):
     calls = []
     monkeypatch.setattr(warm, "coarse_start", lambda optimiser, problem: calls.append(problem))

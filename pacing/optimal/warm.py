@@ -38,6 +38,7 @@ from pacing.problem import Problem
 
 __all__ = [
     "COARSE_START_FROM_M",
+    "COARSE_TOLERANCE",
     "FEASIBLE_GUESS_OPTIONS",
     "coarse_start",
     "cold_options",
@@ -51,6 +52,14 @@ COARSE_START_FROM_M = 10000.0
 the coarse mesh, carried onto the full mesh by :func:`interpolated` (benchmarks/README.md,
 "Iterations flat with distance")."""
 
+
+COARSE_TOLERANCE = 1e-4
+"""IPOPT's ``tol`` for the coarse solve (or the solver's own, if looser): it only starts the
+full solve, which converges to its own tolerance. Stopped there, the coarse optimum also
+starts the full solve better: in all (coarse and full) the 20 km took 34 iterations instead
+of 49, the 50 km 32 instead of 64, the 50 km at CP 440 W 31 instead of 63, the 100 km 33
+instead of 51, the same under MUMPS's orderings auto, amd and qamd, each finish within 4e-8 s
+of before (benchmarks/README.md, "The coarse solve stopped early")."""
 
 FEASIBLE_GUESS_OPTIONS: dict[str, str | float] = {"mu_init": 1e-5, "perturb_always_cd": "yes"}
 """IPOPT's options for a cold solve from a guess that obeys the dynamics and every limit
@@ -116,16 +125,18 @@ def coarse_start(optimiser: Any, problem: Problem) -> dict[str, Any] | None:
     """The start of ``optimiser``'s cold solve of ``problem``, from the coarse mesh's optimum.
 
     ``optimiser``: a :class:`pacing.optimal.optimizer.PacingOptimizer`; an optimiser of its
-    class on the coarse mesh (the same statement builder, solver settings and track) solves
-    ``problem`` and its optimum is carried onto ``optimiser``'s mesh (:func:`interpolated`).
+    class on the coarse mesh (the same statement builder, solver settings and track, IPOPT's
+    tolerance :data:`COARSE_TOLERANCE`) solves ``problem`` and its optimum is carried onto
+    ``optimiser``'s mesh (:func:`interpolated`).
     Returns ``{"x0", "lam_x0", "lam_g0", "iterations"}`` (the coarse solve's iterations), or
     None if the coarse solve failed.
     """
+    tolerance = max(COARSE_TOLERANCE, optimiser.settings.tolerance)
     coarse = type(optimiser)(
         problem,
         replace(optimiser.method, coarse=True),
         statement=optimiser.builder,
-        solver=replace(optimiser.settings, verbose=False),
+        solver=replace(optimiser.settings, verbose=False, tolerance=tolerance),
         track=optimiser.track,
     )
     optimum = coarse.solve(problem)
