@@ -25,7 +25,7 @@ INTERVALS = (16, 20000)
 DEGREES = (1, 9)
 """Range of ``--degree``: :class:`pacing.optimal.collocation.Collocation`'s ``degree``."""
 ITERATIONS = (1, 100000)
-"""Range of ``--max-iterations``: :class:`pacing.optimal.optimizer.IpoptSettings`'s limit."""
+"""Range of ``--max-iterations``: :class:`pacing.optimal.settings.IpoptSettings`'s limit."""
 AUTO_HELP = (
     "auto (default): if it is cached, else the VM for a short event, compiled on a miss for "
     "a long one (at once, or beside a middle one's first solve) and a team pursuit"

@@ -84,7 +84,7 @@ rolled out): unchanged, 37 iterations."""
 def cold_options(settings: Any, statement: OptimalControlProblem) -> dict[str, Any]:
     """IPOPT's options for a cold solve of ``statement``.
 
-    ``settings.options()`` (an :class:`pacing.optimal.optimizer.IpoptSettings`), with
+    ``settings.options()`` (an :class:`pacing.optimal.settings.IpoptSettings`), with
     :data:`FEASIBLE_GUESS_OPTIONS` if the statement's guess is feasible.
     """
     options = settings.options()

@@ -19,8 +19,9 @@ import numpy as np
 from pacing._arguments import check_type
 from pacing.optimal.collocation import Collocation
 from pacing.optimal.ocp import OptimalControlProblem
-from pacing.optimal.optimizer import WARM_START_OPTIONS, IpoptSettings, PacingOptimizer
+from pacing.optimal.optimizer import PacingOptimizer
 from pacing.optimal.optimum import OptimalPacing
+from pacing.optimal.settings import WARM_START_OPTIONS, IpoptSettings
 from pacing.problem import Problem, TurnPlan, check_problem
 from pacing.team.result import TeamPacing, team_pacing
 from pacing.team.segments import _team_of
@@ -47,7 +48,7 @@ barrier of 1e-6 (:attr:`IpoptSettings.warm_mu_init`) with the point and multipli
 inside their bounds. Measured on the built-in squad's default plan's neighbours
 (benchmarks/README.md): a split of the last turn 15 iterations where the statement's guess took
 61, a change moved 30 (37), a segment given to another turn 37 (96); one rider's push of 1e-9
-(:data:`pacing.optimal.optimizer.WARM_START_OPTIONS`) took 48-187, a barrier of 1e-3 or 1e-4
+(:data:`pacing.optimal.settings.WARM_START_OPTIONS`) took 48-187, a barrier of 1e-3 or 1e-4
 80-275."""
 
 PULL_OFF_GUESS_M = 3000.0
