@@ -198,8 +198,9 @@ def test_bad_ipopt_settings(kwargs, message):
 
 
 def test_pivot_order_reaches_mumps_by_its_number():
-    # IPOPT's mumps_pivot_order: 0 AMD, 7 MUMPS's own choice (IPOPT's default)
-    assert IpoptSettings().options()["ipopt"]["mumps_pivot_order"] == 7
+    # IPOPT's mumps_pivot_order: 0 AMD (ours by default), 7 MUMPS's own choice (IPOPT's)
+    assert IpoptSettings().options()["ipopt"]["mumps_pivot_order"] == 0
+    assert IpoptSettings(pivot_order="auto").options()["ipopt"]["mumps_pivot_order"] == 7
     assert IpoptSettings(pivot_order="amd").options()["ipopt"]["mumps_pivot_order"] == 0
     assert IpoptSettings(pivot_order="metis").options()["ipopt"]["mumps_pivot_order"] == 5
 
@@ -275,11 +276,11 @@ def test_track_without_a_home_straight_is_named():
         (lambda: optimize(None), "optimize: problem must be a pacing.problem.Problem"),
         (
             lambda: PacingOptimizer(Problem(), "radau"),
-            "method must be a pacing.optimal.collocation",
+            "method must be a pacing.Collocation or None",
         ),
         (
             lambda: optimize(Problem(), solver={"tol": 1}),
-            "solver must be a pacing.optimal.optimizer",
+            "solver must be a pacing.IpoptSettings or None",
         ),
     ],
 )
@@ -468,3 +469,22 @@ def test_plan_csv_reads_back_as_a_power_file(default_result, tmp_path):
     profile = read_power_file(path)
     # The plan to ride, to the file's 10 significant digits.
     np.testing.assert_allclose(profile.power_w, default_result.power_against_time()[1], rtol=1e-9)
+
+
+def test_a_speed_below_zero_by_round_off_is_reported_as_rest():
+    # The NLP holds "at rest at the gun" to round-off: a sample of -7e-38 m/s made a cadence
+    # of -7e-38 rpm, which a plan's CSV then could not be read back with.
+    from pacing.model.dynamics import build_model, parameter_vector
+    from pacing.optimal.optimum import ride_quantities
+
+    values = {
+        "time_s": np.array([0.0, 1.0]),
+        "distance_m": np.array([0.0, 2.0]),
+        "speed_com_mps": np.array([-7e-38, 4.0]),
+        "w_prime_balance_j": np.array([25.0, 24.0]),
+        "pedal_force_n": np.array([300.0, 300.0]),
+    }
+    series = ride_quantities(values, build_model().track, parameter_vector(Problem().parameters()))
+    assert series["speed_com_mps"][0] == 0.0 and series["cadence_rpm"][0] == 0.0
+    assert series["speed_wheel_mps"][0] == 0.0 and series["power_w"][0] == 0.0
+    assert series["cadence_rpm"][1] > 0.0

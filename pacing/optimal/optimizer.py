@@ -64,7 +64,7 @@ def _check_problem(problem: object, where: str) -> Problem:
 
 
 def _check_type(value: object, kind: type, name: str, where: str) -> None:
-    expected = f"a {kind.__module__}.{kind.__name__} or None"
+    expected = f"a pacing.{kind.__name__} or None"  # by its public name, as the team's
     check_type(where, name, value, kind, expected, optional=True)
 
 

@@ -268,7 +268,10 @@ def ride_quantities(
         The series of :data:`pacing.ride.SERIES_NAMES`, ``pedal_force_n`` and
         ``banking_deg``.
     """
-    dist, speed, force = values["distance_m"], values["speed_com_mps"], values["pedal_force_n"]
+    dist, force = values["distance_m"], values["pedal_force_n"]
+    # At rest the NLP's speed is 0 to round-off (-7e-38 m/s seen at the gun); a ride's speeds,
+    # and the cadence from them, are never negative (a file of them must read back).
+    speed = np.maximum(values["speed_com_mps"], 0.0)
     # called with a column a sample: the numbers of .map(n), 2-4x quicker than building it
     tracks = np.asarray(track(dist[None, :], pvec))
     xs = np.vstack([speed, values["w_prime_balance_j"]])

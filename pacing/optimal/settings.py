@@ -16,6 +16,7 @@ __all__ = [
     "EXPAND",
     "MUMPS_MEM_PERCENT",
     "MU_STRATEGY",
+    "PIVOT_ORDER",
     "PIVOT_ORDERS",
     "WARM_START_OPTIONS",
     "IpoptSettings",
@@ -45,6 +46,17 @@ round-off of every step: measured, "amd" solved the team pursuit's NLP in 42 ite
 40-50 ms where "auto" took 42 of 55-70 ms expanded and 104 unexpanded, the 4 km alike (37); a
 long event's count barely moves with it (:data:`pacing.optimal.warm.FEASIBLE_GUESS_OPTIONS`)."""
 
+PIVOT_ORDER = "amd"
+"""The ordering a solve uses unless told otherwise (:data:`PIVOT_ORDERS`). MUMPS's own
+choice is METIS, whose ordering of the hour's KKT matrix took 0.19 s a solve for about as
+much fill as AMD's (1.30 and 1.23 million entries in the factors, estimated). Measured on
+every built-in event and the 15-100 km races and the hour (benchmarks/README.md, "The
+orderings of MUMPS"): the same iterations under both but for the 15 km (63 under AMD, 168)
+and the flying 200 m (101, 103), each answer within 1e-12 of the other's, and AMD's solves
+as quick or up to a fifth quicker (the hour 3.02 s against 3.40 s, the 100 km 4.65 against
+5.51 s). The 15 km and 30 km at altitude go the other way (124 and 117 iterations under AMD,
+74 and 104 under METIS): their counts are the orderings' lottery either way."""
+
 MUMPS_MEM_PERCENT = 50
 """MUMPS's working space over its own estimate [%] (IPOPT's ``mumps_mem_percent``; IPOPT's
 default 1000, and it doubles the figure and factorises again whenever MUMPS asks for more).
@@ -72,7 +84,8 @@ class IpoptSettings:
     verbose : bool
         Print IPOPT's iterations.
     pivot_order : {"auto", "amd", "amf", "scotch", "pord", "metis", "qamd"}
-        MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`).
+        MUMPS's ordering of the linear systems (:data:`PIVOT_ORDERS`; default
+        :data:`PIVOT_ORDER`).
     warm_mu_init : float
         IPOPT's ``mu_init`` for a warm start (a sweep's: :data:`pacing.sweeps.WARM_MU_INIT`;
         not the default: a long race's cold solve starts from its guess, not coarse).
@@ -92,7 +105,7 @@ class IpoptSettings:
     expand: bool = EXPAND
     verbose: bool = False
     compile: CompileMode = "auto"
-    pivot_order: str = "auto"
+    pivot_order: str = PIVOT_ORDER
     warm_mu_init: float = float(WARM_START_OPTIONS["mu_init"])
 
     def __post_init__(self):
