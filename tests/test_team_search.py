@@ -5,6 +5,7 @@ import io
 import subprocess
 import sys
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -15,11 +16,14 @@ from pacing.optimal.optimizer import IpoptSettings
 from pacing.problem import Team, TurnPlan
 from pacing.team.moves import end_moves, pull_off_moves, split_merge_moves
 from pacing.team.optimizer import TeamOptimizer, default_plan, start_order, with_drafting
+from pacing.team.permuted import permuted_start
 from pacing.team.schedule import plan_from_laps
 from pacing.team.search import (
     SearchProgress,
     _can_fork,
     _orders,
+    _renamed,
+    canonical_squad,
     change_moves,
     first_order_gain,
     optimize_team,
@@ -440,3 +444,67 @@ def test_optimize_prints_the_search_s_last_line_on_stderr():
     assert len(lines) == 1 and lines[0].startswith("search: ") and lines[0].endswith(" in all")
     solved = int(lines[0].split()[1])
     assert f"search: {solved} plans solved" in done.stdout
+
+
+# --------------------------------------------------------------------------------------------
+# The search's ride as the start of the squad as listed (pacing.team.permuted)
+
+
+@pytest.fixture(scope="module")
+def squads(short):
+    listed, optimizer, _ = short
+    canonical, order = canonical_squad(listed)
+    assert order != (0, 1, 2, 3)  # the built-in squad is not listed strongest first
+    ride = optimizer.solve(canonical, plan=default_plan(canonical))
+    assert ride.success
+    return listed, order, optimizer, ride
+
+
+def test_the_listed_squad_converges_from_the_permuted_ride_in_a_few_iterations(squads):
+    listed, order, optimizer, ride = squads
+    plan = _renamed(ride.plan, order)
+    start = permuted_start(optimizer, ride, listed, plan, order)
+    assert start is not None
+    warm = optimizer.solve(listed, plan=plan, start=start, warm_start=True)
+    cold = optimizer.solve(listed, plan=plan)
+    assert warm.success and cold.success
+    assert warm.solver.iterations < cold.solver.iterations / 3
+    # the same optimum: to IPOPT's tolerance of 1e-6, each rider by name in the listed order
+    assert warm.finish_time_s == pytest.approx(cold.finish_time_s, abs=1e-6)
+    assert [r.name for r in warm.riders] == list(listed.team.names)
+    for a, b in zip(warm.riders, cold.riders, strict=True):
+        assert a.w_prime_min_j == pytest.approx(b.w_prime_min_j, abs=1.0)
+
+
+def test_the_permuted_point_is_the_listed_squads_optimum(squads):
+    # Each rider's W' balance goes with the rider, and the constraints hold as they did.
+    listed, order, optimizer, ride = squads
+    plan = _renamed(ride.plan, order)
+    start = permuted_start(optimizer, ride, listed, plan, order)
+    tr = optimizer.transcription
+    before, after = tr.unpack(ride.raw["x"]), tr.unpack(start.raw["x"])
+    for k, i in enumerate(order):
+        np.testing.assert_array_equal(after["race.X"][2 + i], before["race.X"][2 + k])
+    np.testing.assert_array_equal(after["race.X"][:2], before["race.X"][:2])
+    constraints = ca.Function("g", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])
+    listed_p = optimizer.layout.vector(listed, plan)
+    here = np.sort(np.asarray(constraints(start.raw["x"], listed_p)).ravel())
+    there = np.sort(np.asarray(constraints(ride.raw["x"], ride.raw["parameters"])).ravel())
+    np.testing.assert_array_equal(here, there)
+    # the multipliers moved with their rows: the same values, another order
+    np.testing.assert_array_equal(np.sort(start.raw["lam_g"]), np.sort(ride.raw["lam_g"]))
+
+
+def test_a_wrong_order_matches_no_rows(squads):
+    listed, _, optimizer, ride = squads
+    wrong = (0, 1, 2, 3)  # the riders' values differ, so their rows cannot be matched
+    assert permuted_start(optimizer, ride, listed, ride.plan, wrong) is None
+
+
+def test_the_search_returns_the_listed_squad_from_a_short_re_solve(searched):
+    listed, optimizer, search, _ = searched
+    cold = optimizer.solve(listed, plan=search.best.plan)  # what the re-solve was before
+    assert search.best.success and search.best.solver.iterations < cold.solver.iterations / 3
+    assert [r.name for r in search.best.riders] == list(listed.team.names)
+    best_canonical = min(t for _, t in search.tried)
+    assert search.best.finish_time_s == pytest.approx(best_canonical, abs=1e-6)

@@ -235,7 +235,8 @@ class Transcription:
             return np.asarray(self._distance_knots[pm.phase.name](pvec), dtype=float).ravel()
         return _time_knots(pm, end)
 
-    def _pack(self, parts: Mapping[str, npt.ArrayLike]) -> np.ndarray:
+    def pack(self, parts: Mapping[str, npt.ArrayLike]) -> np.ndarray:
+        """The NLP's variable vector from its blocks (:meth:`unpack`'s inverse)."""
         return np.concatenate(
             [np.asarray(parts[name], float).reshape(-1, order="F") for name, _ in self._blocks]
         )
@@ -267,7 +268,7 @@ class Transcription:
             lo[f"{name}.END"], hi[f"{name}.END"] = phase.end_bounds
         lo[FREE_BLOCK] = [ocp.free_parameters[n][0] for n in self.free]
         hi[FREE_BLOCK] = [ocp.free_parameters[n][1] for n in self.free]
-        return self._pack(lo), self._pack(hi)
+        return self.pack(lo), self.pack(hi)
 
     def initial_guess(self, ocp: OptimalControlProblem, start=None) -> np.ndarray:
         """The statement's guess at the knots and collocation points.
@@ -291,7 +292,7 @@ class Transcription:
             parts[f"{phase.name}.XC"], control = phase.guess(self._points(pm, knots))
             parts[f"{phase.name}.U"] = control[None, :]
             parts[f"{phase.name}.END"] = np.array([[phase.end_guess or 0.0]])
-        return self._pack(parts)
+        return self.pack(parts)
 
     # ---- reading a solution -------------------------------------------------------------------
     def free_values(self, vector) -> dict[str, float]:

@@ -250,7 +250,7 @@ def interpolated(
         paths = pc.phase.rate.size1_out(1)
         lg_dst[f"{name}.path"] = _carry_points(lg_src[f"{name}.path"], paths, d, ptc, ptf, hc, hf)
     return {
-        "x0": fine._pack(x_dst),
-        "lam_x0": fine._pack(lx_dst),
+        "x0": fine.pack(x_dst),
+        "lam_x0": fine.pack(lx_dst),
         "lam_g0": _pack(fine.g_blocks, lg_dst),
     }

@@ -62,6 +62,7 @@ from pacing.team.moves import (
     transfer_moves,
 )
 from pacing.team.optimizer import TeamOptimizer, default_plan, start_order
+from pacing.team.permuted import permuted_start
 from pacing.team.result import TeamPacing
 from pacing.team.segments import _team_of
 from pacing.team.workers import Workers, _can_fork, solve_plans
@@ -417,7 +418,8 @@ def optimize_team(
         Called with a :class:`SearchProgress` after every batch of solves, and at the end.
 
     The search runs on the squad in a canonical order (:func:`canonical_squad`); the best
-    plan is then solved once more for ``problem`` as given, its riders in their order.
+    plan is then solved once more for ``problem`` as given, its riders in their order, from
+    the search's ride (:func:`_as_listed`).
     """
     check_problem("optimize_team", problem)
     if max_solves < 1:
@@ -444,10 +446,27 @@ def optimize_team(
             best = search.leader
     if order != tuple(range(len(order))):  # the ride of the problem as given, its riders' order
         search.tried = [(_renamed(p, order), t) for p, t in search.tried]
-        again = optimizer.solve(problem, plan=_renamed(best.plan, order))
-        if again.success or not best.success:
-            best = again  # else the canonical squad's ride stands (its names are the same)
-    return search.outcome(best)  # its last report: the search's best, the same to ~1e-9 s
+        best = _as_listed(optimizer, problem, best, order)
+    return search.outcome(best)  # its last report: the search's best, the same to ~1e-6 s (tol)
+
+
+def _as_listed(
+    optimizer: TeamOptimizer, problem: Problem, best: TeamPacing, order: tuple[int, ...]
+) -> TeamPacing:
+    """``best``, the canonical squad's, as the ride of ``problem``: its riders in their order.
+
+    Solved again from ``best`` permuted (:func:`pacing.team.permuted.permuted_start`: a few
+    iterations), else from the statement's guess; if neither converges and ``best`` did, the
+    canonical squad's ride stands (its names are the same).
+    """
+    plan = _renamed(best.plan, order)
+    start = permuted_start(optimizer, best, problem, plan, order) if best.success else None
+    again = None
+    if start is not None:
+        again = optimizer.solve(problem, plan=plan, start=start, warm_start=True)
+    if again is None or not again.success:
+        again = optimizer.solve(problem, plan=plan)
+    return again if again.success or not best.success else best
 
 
 def canonical_squad(problem: Problem) -> tuple[Problem, tuple[int, ...]]:
