@@ -472,19 +472,32 @@ def test_plan_csv_reads_back_as_a_power_file(default_result, tmp_path):
 
 
 def test_a_speed_below_zero_by_round_off_is_reported_as_rest():
-    # The NLP holds "at rest at the gun" to round-off: a sample of -7e-38 m/s made a cadence
-    # of -7e-38 rpm, which a plan's CSV then could not be read back with.
+    # The NLP holds "at rest on the line" to round-off: samples of -6e-37 m and -7e-38 m/s
+    # (a cadence of -7e-38 rpm) made plans' CSVs that could not be read back.
     from pacing.model.dynamics import build_model, parameter_vector
     from pacing.optimal.optimum import ride_quantities
 
     values = {
         "time_s": np.array([0.0, 1.0]),
-        "distance_m": np.array([0.0, 2.0]),
+        "distance_m": np.array([-6e-37, 2.0]),
         "speed_com_mps": np.array([-7e-38, 4.0]),
         "w_prime_balance_j": np.array([25.0, 24.0]),
         "pedal_force_n": np.array([300.0, 300.0]),
     }
     series = ride_quantities(values, build_model().track, parameter_vector(Problem().parameters()))
     assert series["speed_com_mps"][0] == 0.0 and series["cadence_rpm"][0] == 0.0
+    assert series["distance_m"][0] == 0.0
     assert series["speed_wheel_mps"][0] == 0.0 and series["power_w"][0] == 0.0
     assert series["cadence_rpm"][1] > 0.0
+
+
+def test_a_kilo_plan_csv_reads_back(tmp_path):
+    # Under AMD's ordering the kilo's optimum starts at -5.8e-37 m: its CSV was refused.
+    import pacing
+    from pacing.io.power import read_power_file
+    from pacing.io.results import write_ride_csv
+
+    ride = optimize(pacing.load_problem("kilo"))
+    assert ride.success and ride.series["distance_m"].min() == 0.0
+    profile = read_power_file(write_ride_csv(tmp_path / "kilo.csv", ride))
+    np.testing.assert_allclose(profile.power_w, ride.power_against_time()[1], rtol=1e-9)

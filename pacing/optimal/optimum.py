@@ -268,9 +268,11 @@ def ride_quantities(
         The series of :data:`pacing.ride.SERIES_NAMES`, ``pedal_force_n`` and
         ``banking_deg``.
     """
-    dist, force = values["distance_m"], values["pedal_force_n"]
-    # At rest the NLP's speed is 0 to round-off (-7e-38 m/s seen at the gun); a ride's speeds,
-    # and the cadence from them, are never negative (a file of them must read back).
+    force = values["pedal_force_n"]
+    # On the line, at rest, the NLP's distance and speed are 0 to round-off (-6e-37 m and
+    # -7e-38 m/s seen, the hour's -7e-13 m); a ride's distances and speeds, and the cadence
+    # from them, are never negative (a file of them must read back).
+    dist = np.maximum(values["distance_m"], 0.0)
     speed = np.maximum(values["speed_com_mps"], 0.0)
     # called with a column a sample: the numbers of .map(n), 2-4x quicker than building it
     tracks = np.asarray(track(dist[None, :], pvec))
