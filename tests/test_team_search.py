@@ -16,13 +16,12 @@ from pacing.optimal.optimizer import IpoptSettings
 from pacing.problem import Team, TurnPlan
 from pacing.team.moves import end_moves, pull_off_moves, split_merge_moves
 from pacing.team.optimizer import TeamOptimizer, default_plan, start_order, with_drafting
-from pacing.team.permuted import permuted_start
+from pacing.team.permuted import as_listed, permuted_start, renamed
 from pacing.team.schedule import plan_from_laps
 from pacing.team.search import (
     SearchProgress,
     _can_fork,
     _orders,
-    _renamed,
     canonical_squad,
     change_moves,
     first_order_gain,
@@ -34,6 +33,7 @@ from pacing.team.search import (
 )
 from pacing.team.sensitivity import team_sensitivities
 from pacing.team.simulation import replay_optimum, simulate_team
+from pacing.team.statement import team_layout
 
 FAST = IpoptSettings(pivot_order="amd", compile="no", expand=True)  # the VM, expanded: no compile
 MESH = Collocation(intervals=16)
@@ -450,36 +450,38 @@ def test_optimize_prints_the_search_s_last_line_on_stderr():
 # The search's ride as the start of the squad as listed (pacing.team.permuted)
 
 
+UNEXPANDED = IpoptSettings(pivot_order="amd", compile="no")  # a warm start builds quickly
+
+
 @pytest.fixture(scope="module")
-def squads(short):
-    listed, optimizer, _ = short
+def squads():
+    listed = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
     canonical, order = canonical_squad(listed)
     assert order != (0, 1, 2, 3)  # the built-in squad is not listed strongest first
-    ride = optimizer.solve(canonical, plan=default_plan(canonical))
+    optimizer = TeamOptimizer(canonical, MESH, solver=UNEXPANDED)
+    ride = optimizer.solve(plan=default_plan(canonical))
     assert ride.success
     return listed, order, optimizer, ride
 
 
 def test_the_listed_squad_converges_from_the_permuted_ride_in_a_few_iterations(squads):
     listed, order, optimizer, ride = squads
-    plan = _renamed(ride.plan, order)
-    start = permuted_start(optimizer, ride, listed, plan, order)
-    assert start is not None
-    warm = optimizer.solve(listed, plan=plan, start=start, warm_start=True)
-    cold = optimizer.solve(listed, plan=plan)
-    assert warm.success and cold.success
-    assert warm.solver.iterations < cold.solver.iterations / 3
+    assert optimizer.warm_start_ready  # not expanded: its warm solver builds in no time
+    warm = as_listed(optimizer, listed, ride, order)
+    assert warm.success and warm.problem == listed
+    assert warm.solver.iterations < ride.solver.iterations / 3  # the cold solve's
     # the same optimum: to IPOPT's tolerance of 1e-6, each rider by name in the listed order
-    assert warm.finish_time_s == pytest.approx(cold.finish_time_s, abs=1e-6)
+    assert warm.finish_time_s == pytest.approx(ride.finish_time_s, abs=1e-6)
     assert [r.name for r in warm.riders] == list(listed.team.names)
-    for a, b in zip(warm.riders, cold.riders, strict=True):
-        assert a.w_prime_min_j == pytest.approx(b.w_prime_min_j, abs=1.0)
+    canonical = {r.name: r for r in ride.riders}
+    for rider in warm.riders:
+        assert rider.w_prime_min_j == pytest.approx(canonical[rider.name].w_prime_min_j, abs=1.0)
 
 
 def test_the_permuted_point_is_the_listed_squads_optimum(squads):
     # Each rider's W' balance goes with the rider, and the constraints hold as they did.
     listed, order, optimizer, ride = squads
-    plan = _renamed(ride.plan, order)
+    plan = renamed(ride.plan, order)
     start = permuted_start(optimizer, ride, listed, plan, order)
     tr = optimizer.transcription
     before, after = tr.unpack(ride.raw["x"]), tr.unpack(start.raw["x"])
@@ -501,10 +503,36 @@ def test_a_wrong_order_matches_no_rows(squads):
     assert permuted_start(optimizer, ride, listed, ride.plan, wrong) is None
 
 
-def test_the_search_returns_the_listed_squad_from_a_short_re_solve(searched):
-    listed, optimizer, search, _ = searched
-    cold = optimizer.solve(listed, plan=search.best.plan)  # what the re-solve was before
-    assert search.best.success and search.best.solver.iterations < cold.solver.iterations / 3
+def test_the_search_returns_the_squad_as_listed(searched):
+    listed, _, search, _ = searched
+    assert search.best.success and search.best.problem == listed
     assert [r.name for r in search.best.riders] == list(listed.team.names)
     best_canonical = min(t for _, t in search.tried)
     assert search.best.finish_time_s == pytest.approx(best_canonical, abs=1e-6)
+
+
+def test_a_squad_whose_listed_order_needs_another_nlp_keeps_the_search_s_ride():
+    # B's limit falls with W' (a path constraint of its own): listed A, B, C, D and searched
+    # strongest first, the two orders are different NLPs, so the search's ride stands.
+    base = pacing.load_problem("team-pursuit", ["event.distance_m=2000"])
+    riders = list(base.team.riders)
+    tired = dataclasses.replace(riders[1].rider, power_limit_falls_with_w_prime=True)
+    riders[1] = dataclasses.replace(riders[1], rider=tired)
+    problem = dataclasses.replace(base, team=dataclasses.replace(base.team, riders=tuple(riders)))
+    canonical, _ = canonical_squad(problem)
+    assert team_layout(canonical) != team_layout(problem)
+    search = optimize_team(problem, MESH, solver=UNEXPANDED, orders=0, max_solves=1)
+    assert search.best.success
+    assert search.best.finish_time_s == pytest.approx(search.tried[0][1], abs=1e-12)
+    assert sorted(r.name for r in search.best.riders) == sorted(problem.team.names)
+
+
+@pytest.mark.parametrize(("expand", "ready"), [(True, False), (False, True)])
+def test_a_warm_start_is_ready_unless_it_must_expand_the_nlp(expand, ready):
+    optimizer = pacing.PacingOptimizer(
+        pacing.load_problem("500m"), MESH, solver=IpoptSettings(compile="no", expand=expand)
+    )
+    assert optimizer.warm_start_ready is ready
+    optimizer.solve(warm_start=False)
+    optimizer.solve()  # a warm start builds its solver
+    assert optimizer.warm_start_ready

@@ -212,6 +212,15 @@ class PacingOptimizer:
             self._warm = ca.nlpsol("pacing_warm", "ipopt", nlp, options)
         return self._warm
 
+    @property
+    def warm_start_ready(self) -> bool:
+        """Whether a warm start builds nothing slow.
+
+        Its solver is built, or building it is quick: a compiled library, or an NLP not
+        expanded (expanding the team's for the VM took 10-30 s).
+        """
+        return self._warm is not None or self.library is not None or not self.settings.expand
+
     def prepare_warm_start(self) -> None:
         """Build the warm-start solver now (before forking workers that warm-start, say)."""
         self._warm_solver  # noqa: B018 (built on first use)

@@ -52,7 +52,7 @@ choice is METIS, whose ordering of the hour's KKT matrix took 0.19 s a solve for
 much fill as AMD's (1.30 and 1.23 million entries in the factors, estimated). Measured on
 every built-in event and the 15-100 km races and the hour (benchmarks/README.md, "The
 orderings of MUMPS"): the same iterations under both but for the 15 km (63 under AMD, 168)
-and the flying 200 m (101, 103), each answer within 1e-12 of the other's, and AMD's solves
+and the flying 200 m (101, 103), each answer within 4e-10 (s or m) of the other's, AMD's solves
 as quick or up to a fifth quicker (the hour 3.02 s against 3.40 s, the 100 km 4.65 against
 5.51 s). The 15 km and 30 km at altitude go the other way (124 and 117 iterations under AMD,
 74 and 104 under METIS): their counts are the orderings' lottery either way."""
@@ -62,8 +62,9 @@ MUMPS_MEM_PERCENT = 50
 default 1000, and it doubles the figure and factorises again whenever MUMPS asks for more).
 Measured (benchmarks/README.md, "MUMPS's working space"): at 1000 every factorisation of
 the team pursuit's KKT matrix allocated 55 MB and used 16, and the kernel's page faults
-took 0.33 s of its 99 iterations' 1.9 s in the linear solver; at 50 the same iterations and
-answer to the last digit, 6 ms an iteration quicker; at 5 one factorisation had to ask again."""
+took 0.33 s of the 2.06 s its 99 iterations spent in the linear solver; at 50 the same
+iterations and answer to the last digit, 1.38 s there and 6 ms an iteration quicker in all;
+at 5 one factorisation had to ask again."""
 
 
 @dataclass(frozen=True)

@@ -32,8 +32,9 @@ __all__ = ["TEAM_SETTINGS", "TeamOptimizer", "default_plan", "optimize_team_plan
 TEAM_SETTINGS = IpoptSettings(expand=True, pivot_order="amd", tolerance=1e-6)
 """IPOPT's settings for a team. The NLP is compiled on a cache miss (:attr:`TeamOptimizer.
 AUTO_COMPILES`); without a compiler it is expanded to one SX graph for CasADi's VM. MUMPS
-orders the KKT matrix by AMD, which its default ordering solved more slowly (measured on the
-built-in squad's default plan, benchmarks/README.md). The tolerance is 1e-6, not one rider's
+orders the KKT matrix by AMD (every solve's default, :data:`pacing.optimal.settings.
+PIVOT_ORDER`), which MUMPS's own ordering solved more slowly (measured on the built-in
+squad's default plan, benchmarks/README.md). The tolerance is 1e-6, not one rider's
 1e-8: the built-in squad's search found the same plans and the same finish to 0.1 ms, in
 four fifths of the time (20.8 s against 25.6 s)."""
 

@@ -1,4 +1,4 @@
-"""A squad's solved ride as the start of the same squad listed in another order.
+"""A squad's solved ride as the ride of the same squad listed in another order.
 
 The search solves a squad in a canonical order of its riders (:func:`pacing.team.search.
 canonical_squad`); the ride it returns is that of the squad as listed. Both are the same NLP
@@ -19,11 +19,49 @@ import numpy as np
 from pacing.problem import Problem, TurnPlan
 from pacing.team.optimizer import TeamOptimizer
 from pacing.team.result import TeamPacing
+from pacing.team.statement import team_layout
 
-__all__ = ["permuted_start"]
+__all__ = ["as_listed", "inverse", "permuted_start", "renamed"]
 
 PROBES = 2
 """Random points at which the constraints are evaluated to match their rows."""
+
+
+def as_listed(
+    optimizer: TeamOptimizer, problem: Problem, best: TeamPacing, order: tuple[int, ...]
+) -> TeamPacing:
+    """``best``, the canonical squad's, as the ride of ``problem``: its riders in their order.
+
+    Rider ``k`` of ``best``'s squad is rider ``order[k]`` of ``problem``'s. Solved again from
+    ``best`` permuted (:func:`permuted_start`: a few iterations) where the warm start builds
+    nothing slow, else from the statement's guess; if neither converges and ``best`` did, or
+    ``problem``'s riders need another NLP (their limits' fatigue in another order), the
+    canonical squad's ride stands (its names are the same).
+    """
+    if team_layout(problem) != optimizer.layout:
+        return best
+    plan = renamed(best.plan, order)
+    warm = best.success and optimizer.warm_start_ready
+    start = permuted_start(optimizer, best, problem, plan, order) if warm else None
+    again = None
+    if start is not None:
+        again = optimizer.solve(problem, plan=plan, start=start, warm_start=True)
+    if again is None or not again.success:
+        again = optimizer.solve(problem, plan=plan)
+    return again if again.success or not best.success else best
+
+
+def inverse(order: tuple[int, ...]) -> tuple[int, ...]:
+    """The permutation that undoes ``order``."""
+    out = [0] * len(order)
+    for k, i in enumerate(order):
+        out[i] = k
+    return tuple(out)
+
+
+def renamed(plan: TurnPlan, order: tuple[int, ...]) -> TurnPlan:
+    """``plan`` with rider ``k`` renamed ``order[k]``."""
+    return TurnPlan(tuple(order[k] for k in plan.order), plan.turns, plan.pull_off)
 
 
 def permuted_start(

@@ -62,7 +62,7 @@ from pacing.team.moves import (
     transfer_moves,
 )
 from pacing.team.optimizer import TeamOptimizer, default_plan, start_order
-from pacing.team.permuted import permuted_start
+from pacing.team.permuted import as_listed, inverse, renamed
 from pacing.team.result import TeamPacing
 from pacing.team.segments import _team_of
 from pacing.team.workers import Workers, _can_fork, solve_plans
@@ -419,7 +419,7 @@ def optimize_team(
 
     The search runs on the squad in a canonical order (:func:`canonical_squad`); the best
     plan is then solved once more for ``problem`` as given, its riders in their order, from
-    the search's ride (:func:`_as_listed`).
+    the search's ride (:func:`pacing.team.permuted.as_listed`).
     """
     check_problem("optimize_team", problem)
     if max_solves < 1:
@@ -428,7 +428,7 @@ def optimize_team(
     canonical, order = canonical_squad(problem)
     optimizer = optimizer or TeamOptimizer(canonical, method, solver=solver)
     optimizer.check_compatible(canonical)
-    first = default_plan(canonical) if plan is None else _renamed(plan, _inverse(order))
+    first = default_plan(canonical) if plan is None else renamed(plan, inverse(order))
     with Workers(optimizer, workers, canonical) as pool:
         search = _Search(optimizer, max_solves, pool, progress, t0)
         _starts(search, first)
@@ -445,28 +445,9 @@ def optimize_team(
                 search.turns()
             best = search.leader
     if order != tuple(range(len(order))):  # the ride of the problem as given, its riders' order
-        search.tried = [(_renamed(p, order), t) for p, t in search.tried]
-        best = _as_listed(optimizer, problem, best, order)
+        search.tried = [(renamed(p, order), t) for p, t in search.tried]
+        best = as_listed(optimizer, problem, best, order)
     return search.outcome(best)  # its last report: the search's best, the same to ~1e-6 s (tol)
-
-
-def _as_listed(
-    optimizer: TeamOptimizer, problem: Problem, best: TeamPacing, order: tuple[int, ...]
-) -> TeamPacing:
-    """``best``, the canonical squad's, as the ride of ``problem``: its riders in their order.
-
-    Solved again from ``best`` permuted (:func:`pacing.team.permuted.permuted_start`: a few
-    iterations), else from the statement's guess; if neither converges and ``best`` did, the
-    canonical squad's ride stands (its names are the same).
-    """
-    plan = _renamed(best.plan, order)
-    start = permuted_start(optimizer, best, problem, plan, order) if best.success else None
-    again = None
-    if start is not None:
-        again = optimizer.solve(problem, plan=plan, start=start, warm_start=True)
-    if again is None or not again.success:
-        again = optimizer.solve(problem, plan=plan)
-    return again if again.success or not best.success else best
 
 
 def canonical_squad(problem: Problem) -> tuple[Problem, tuple[int, ...]]:
@@ -482,16 +463,3 @@ def canonical_squad(problem: Problem) -> tuple[Problem, tuple[int, ...]]:
         return problem, order
     riders = tuple(team.riders[i] for i in order)
     return replace(problem, team=replace(team, riders=riders)), order
-
-
-def _inverse(order: tuple[int, ...]) -> tuple[int, ...]:
-    """The permutation that undoes ``order``."""
-    out = [0] * len(order)
-    for k, i in enumerate(order):
-        out[i] = k
-    return tuple(out)
-
-
-def _renamed(plan: TurnPlan, order: tuple[int, ...]) -> TurnPlan:
-    """``plan`` with rider ``k`` renamed ``order[k]``."""
-    return TurnPlan(tuple(order[k] for k in plan.order), plan.turns, plan.pull_off)
