@@ -19,7 +19,6 @@ import numpy as np
 from pacing.problem import Problem, TurnPlan
 from pacing.team.optimizer import TeamOptimizer
 from pacing.team.result import TeamPacing
-from pacing.team.statement import team_layout
 
 __all__ = ["as_listed", "inverse", "permuted_start", "renamed"]
 
@@ -38,7 +37,9 @@ def as_listed(
     ``problem``'s riders need another NLP (their limits' fatigue in another order), the
     canonical squad's ride stands (its names are the same).
     """
-    if team_layout(problem) != optimizer.layout:
+    try:
+        optimizer.check_compatible(problem)
+    except ValueError:  # another NLP (the riders' fatigue in another order): no re-solve
         return best
     plan = renamed(best.plan, order)
     warm = best.success and optimizer.warm_start_ready
