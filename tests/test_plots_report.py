@@ -677,3 +677,13 @@ def test_ridden_splits_far_from_the_prediction_warn(tmp_path, capsys):
     close.write_text("distance_m,time_s\n4000,251.5\n")
     assert main(["report", "--splits", str(close), "--out", str(tmp_path / "c")]) == 0
     assert "part by" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("end_m", "step_m"),
+    [(250.0, 100.0), (1000.0, 100.0), (4000.0, 500.0), (12000.0, 1000.0), (55761.0, 5000.0)],
+)
+def test_a_distance_axis_labels_at_most_twelve_ticks(end_m, step_m):
+    from pacing.plots._base import distance_step
+
+    assert distance_step(end_m) == step_m and end_m / step_m <= 12

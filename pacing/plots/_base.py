@@ -137,11 +137,26 @@ def ride_title(ride: Ride, what: str) -> str:
     return f"{ride.problem.name} ({ride.label}): {what}; {done}"
 
 
+DISTANCE_TICKS_M = (100.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0, 20000.0)
+"""Steps of a distance axis's labelled ticks [m]: the finest that labels at most
+:data:`MOST_DISTANCE_TICKS` (a 4 km every 500 m, an hour's 55 km every 5 km)."""
+MOST_DISTANCE_TICKS = 12
+
+
+def distance_step(end: float) -> float:
+    """The step [m] of a distance axis to ``end`` [m] (:data:`DISTANCE_TICKS_M`)."""
+    fits = [step for step in DISTANCE_TICKS_M if end / step <= MOST_DISTANCE_TICKS]
+    return fits[0] if fits else DISTANCE_TICKS_M[-1]
+
+
 def distance_axis(ax: Axes, problem: Problem, end: float) -> None:
-    """Race-distance x axis to ``end`` [m]: bends shaded, ticks every 500 m, minor every lap."""
+    """Race-distance x axis to ``end`` [m]: bends shaded, ticks by :func:`distance_step`.
+
+    Minor ticks mark every lap.
+    """
     shade_bends(ax, problem.velodrome, end)
     ax.set_xlim(0, end)
-    ax.xaxis.set_major_locator(MultipleLocator(500 if end > 1500 else 100))
+    ax.xaxis.set_major_locator(MultipleLocator(distance_step(end)))
     ax.xaxis.set_minor_locator(MultipleLocator(problem.velodrome.lap_length_m))
     ax.grid(alpha=0.35, which="major")
     ax.grid(alpha=0.15, which="minor", axis="x")

@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
 
-from pacing.plots._base import drawable
+from pacing.plots._base import distance_step, drawable
 from pacing.ridden import ActualSplits, predicted_times
 from pacing.ride import Ride, clock
 
@@ -66,8 +66,7 @@ def _difference_figure(
     for ax in (ax_c, ax_i):
         ax.grid(alpha=0.35)
         ax.set_xlim(0, float(distance[-1]) * 1.01)
-        if distance[-1] > 1500:
-            ax.xaxis.set_major_locator(MultipleLocator(500))
+        ax.xaxis.set_major_locator(MultipleLocator(distance_step(float(distance[-1]) * 1.01)))
     return fig
 
 
