@@ -166,13 +166,13 @@ def _solve_one(
     power: PowerProfile | None,
     row: dict,
     compile_mode: CompileMode = "auto",
-    start: Callable[[int, int], Mapping[str, np.ndarray] | None] | None = None,
-) -> dict[str, np.ndarray] | None:
+    start: Callable[[tuple], Mapping[str, np.ndarray] | None] | None = None,
+) -> dict[str, Any] | None:
     """Fill ``row`` with the outcome of one scenario; every failure is its status.
 
-    ``start(nx, ng)``: the primal-dual point the solve of an NLP of that size starts from
-    (:func:`_start`); without one, IPOPT's cold start. Returns the solution of a successful
-    solve.
+    ``start(structure)``: the primal-dual point the solve of the NLP of that structure starts
+    from (:func:`_start`); without one, IPOPT's cold start. Returns the solution of a
+    successful solve, with its ``"structure"``.
     """
     from pacing.simulation import simulate
 
@@ -198,7 +198,7 @@ def _optimised(problem: Problem, row: dict, compile_mode: CompileMode, start) ->
     146 ms of CPU a warm-started scenario saved).
     """
     optimizer = _optimizer_for(problem, compile_mode)
-    start = start(optimizer.solver.size1_in(0), optimizer.lbg.size) if start else None
+    start = start(optimizer.structure) if start else None
     if start is not None:
         optimizer.warm_from(start)
     optimizer.rides = "splits_s" in row
@@ -209,7 +209,8 @@ def _optimised(problem: Problem, row: dict, compile_mode: CompileMode, start) ->
         row["finish_time_s"] = float(result.finish_time_s)
     if "splits_s" in row:
         row["splits_s"] = [float(split.time_s) for split in result.splits]
-    return optimizer.solution if result.success else None
+    solution = optimizer.solution
+    return {**solution, "structure": optimizer.structure} if result.success and solution else None
 
 
 def solve_chunk(
@@ -233,12 +234,10 @@ def solve_chunk(
     return rows
 
 
-def _start(point, history, nx: int, ng: int) -> dict[str, np.ndarray] | None:
-    """A start for ``point`` from the solutions in ``history`` of ``nx`` variables, ``ng`` rows.
-
-    Only those of the same NLP: a key such as the distance or the lap changes its size.
-    """
-    same = [(p, s) for p, s in history if (s["x"].size, s["lam_g"].size) == (nx, ng)]
+def _start(point, history, structure: tuple) -> dict[str, np.ndarray] | None:
+    """A start for ``point`` from ``history``'s solutions of the NLP of ``structure`` only."""
+    # PacingOptimizer.structure, not the size: a lap more moves a long race's blocks only
+    same = [(p, s) for p, s in history if s.get("structure") == structure]
     return predicted(point, same)
 
 

@@ -272,11 +272,11 @@ def test_a_time_limited_mesh_laid_for_a_target_distance():
     ride = steady_reach(problem, 50_000.0, 3600.0)
     assert np.interp(3600.0, ride.time_s, ride.distance_m) == pytest.approx(50_000.0, abs=20.0)
     laid = time_limited(problem, reach_m=50_000.0)
-    end = laid.phase("race").end
+    end = laid.phase("race_end").end  # the race phase's last part, before the tail in time
     half = problem.velodrome.lap_length_m / 2
     assert 50_000.0 - TAIL_MARGIN_M - half <= end <= 50_000.0 - TAIL_MARGIN_M
     assert end % half == 0
-    own = time_limited(problem).phase("race").end
+    own = time_limited(problem).phase("race_end").end
     assert own > 55_000.0  # the rider's own ride reaches farther: a target must stop short
     optimizer = PacingOptimizer(problem)
     assert _laid_for(problem, optimizer, "distance", 50_000.0) is not optimizer

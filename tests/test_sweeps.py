@@ -408,3 +408,26 @@ def test_cli_a_real_scheduler_address_that_never_answers(monkeypatch, capsys):
     assert accepted  # Dask did connect
     err = capsys.readouterr().err
     assert err == f"pacing: error: --scheduler {address}: no answer within 1 s\n"
+
+
+def test_a_scenario_starts_only_from_solutions_of_its_own_nlp():
+    # Two hours whose race ends a lap apart have NLPs of one size (their blocks of laps
+    # moved by a lap) but not one NLP: a start is taken from the same structure only.
+    import dataclasses
+
+    import numpy as np
+
+    from pacing.io.problems import load_problem
+    from pacing.optimal.optimizer import PacingOptimizer
+    from pacing.optimal.settings import IpoptSettings
+    from pacing.sweeps import _start
+
+    hour = load_problem("hour")
+    faster = dataclasses.replace(hour, rider=dataclasses.replace(hour.rider, cp_w=446.0))
+    a, b = (PacingOptimizer(p, solver=IpoptSettings(compile="no")) for p in (hour, faster))
+    assert a.transcription.nlp["x"].numel() == b.transcription.nlp["x"].numel()
+    assert a.structure != b.structure
+    solution = {k: np.zeros(3) for k in ("x", "lam_x", "lam_g")}
+    history = [(np.array([0.0]), {**solution, "structure": a.structure})]
+    assert _start(np.array([1.0]), history, b.structure) is None
+    assert _start(np.array([1.0]), history, a.structure) is not None

@@ -19,6 +19,7 @@ import numpy as np
 from pacing._arguments import ArgumentTypeError, shown
 
 __all__ = [
+    "BLOCK_LAPS",
     "SMOOTHING",
     "Collocation",
     "collocation_matrices",
@@ -28,6 +29,9 @@ __all__ = [
 SMOOTHING = 1e-5
 """Default weight of the penalty on the pedal force's variation [s m/N^2]
 (:attr:`Collocation.smoothing`, which documents what it costs)."""
+BLOCK_LAPS = 12
+"""Most laps of a long race's middle that one lap of its statement stands for
+(:attr:`Collocation.block_laps`, :mod:`pacing.optimal.envelope`)."""
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,13 @@ class Collocation:
         lap (one interval per half lap, the track's pieces inside it): a mesh for a quick
         solve whose optimum starts a long race's solve on the full mesh
         (:mod:`pacing.optimal.warm`), not for an answer.
+    block_laps : int
+        In a race over more than 10 km and a time-limited event, the middle laps are stated
+        in blocks of at most this many, each by its middle lap
+        (:func:`pacing.optimal.envelope.enveloped`): the NLP's size then follows what
+        happens in the race, not its length. 0 puts every lap on the mesh. Measured
+        (benchmarks/README.md), blocks of 12 put the 20-100 km finishes within 0.25 ms of
+        the full mesh's and the hour's distance within 4 mm.
     """
 
     intervals: int = 160
@@ -75,6 +86,7 @@ class Collocation:
     first_lap_refinement: float = 2.0
     smoothing: float = SMOOTHING
     coarse: bool = False
+    block_laps: int = BLOCK_LAPS
 
     def __post_init__(self):
         check_integer("collocation.intervals", self.intervals, 16, 20000)
@@ -86,6 +98,7 @@ class Collocation:
         check_integer("collocation.time_intervals", self.time_intervals, 2, 20000)
         check_number("collocation.smoothing", self.smoothing, 0.0, 1.0)
         check_number("collocation.first_lap_refinement", self.first_lap_refinement, 1.0, 20.0)
+        check_integer("collocation.block_laps", self.block_laps, 0, 10000)
         if not isinstance(self.coarse, bool):
             raise ArgumentTypeError(
                 f"collocation.coarse must be True or False, got {shown(self.coarse)}"

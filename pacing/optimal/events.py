@@ -39,6 +39,7 @@ from pacing.integrate import REC, roll_out
 from pacing.model.dynamics import PARAMETER_NAMES, parameter_vector
 from pacing.model.energy import w_prime_balance_differential
 from pacing.optimal.collocation import SMOOTHING, Collocation
+from pacing.optimal.envelope import enveloped
 from pacing.optimal.ocp import W_SCALE, Constraint, OptimalControlProblem, Phase, StatementBuilder
 from pacing.optimal.rider import (
     MAX_SPEED_MPS,
@@ -230,11 +231,19 @@ def race(problem: Problem, method: Collocation | None = None, **options) -> Opti
     :data:`ROLLED_GUESS_FROM_M` the initial guess is the rolled-out :func:`steady_guess`.
     """
     length = problem.event.require_distance("race")
-    statement = pursuit(problem, _smoothed(method, length), **options)
+    method = _smoothed(method, length)
+    statement = pursuit(problem, method, **options)
     if length <= ROLLED_GUESS_FROM_M:
         return statement
     ride = steady_guess(problem, distance_m=length)
-    return replace(guessed(statement, ride), feasible_guess=True)
+    return _in_blocks(replace(guessed(statement, ride), feasible_guess=True), method)
+
+
+def _in_blocks(statement: OptimalControlProblem, method: Collocation) -> OptimalControlProblem:
+    """The race phase's middle laps in blocks of ``method.block_laps`` (0: as it is)."""
+    if not method.block_laps:
+        return statement
+    return enveloped(statement, "race", method.block_laps)
 
 
 def _link(a: str, b: str) -> Constraint:
@@ -433,7 +442,7 @@ def time_limited(
         ),
         Constraint("gun", lambda e, q: e["tail"].xf[3] - duration),
     )
-    return replace(
+    statement = replace(
         base,
         problem=problem,
         phases=(*base.phases, tail),
@@ -443,6 +452,7 @@ def time_limited(
         performance=lambda e, q: e["tail"].xf[0],
         feasible_guess=True,
     )
+    return _in_blocks(statement, method)
 
 
 def statement_for(problem: Problem) -> StatementBuilder:

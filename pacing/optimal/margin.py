@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from functools import cache
 
 import casadi as ca
 
@@ -84,20 +85,31 @@ def _wider(track: ca.Function, size: int) -> ca.Function:
 
 def _held_phase(phase: Phase, size: int, margin: int, floor: int | None) -> Phase:
     """``phase`` with the margin's path row, and the floor's unless ``floor`` is None."""
-    rate = phase.rate
+    rows = 2 if floor is None else 3
+    return replace(
+        phase,
+        rate=_held_rate(phase.rate, size, margin, floor, phase.w_prime_state, phase.speed_state),
+        path_lower=(*phase.path_lower, *(-math.inf,) * (rows - 1)),
+        path_upper=(*phase.path_upper, *(0.0,) * (rows - 1)),
+    )
+
+
+@cache
+def _held_rate(
+    rate: ca.Function, size: int, margin: int, floor: int | None, w_prime: int, speed: int
+) -> ca.Function:
+    """``rate`` with the margin's path row, and the floor's unless ``floor`` is None.
+
+    One function for phases of one rate (a long race's parts and blocks of laps), so the
+    NLP's code holds it once.
+    """
     x = ca.SX.sym("x", rate.size1_in(0))
     u, k = ca.SX.sym("u", rate.size1_in(1)), ca.SX.sym("track", rate.size1_in(2))
     p = ca.SX.sym("p", size)
     xdot, path = rate(x, u, k, p[: rate.size1_in(3)])
-    rows = [path, p[margin] - x[phase.w_prime_state]]
+    rows = [path, p[margin] - x[w_prime]]
     if floor is not None:  # the floor, or what the legs can give at this cadence if less
-        v = x[phase.speed_state]
+        v = x[speed]
         legs = (u - path[0]) * v  # the first row is u - F_max (pacing.optimal.rider)
         rows.append(ca.fmin(p[floor], legs) - u * v)
-    added = len(rows) - 1
-    return replace(
-        phase,
-        rate=ca.Function(f"{rate.name()}_held", [x, u, k, p], [xdot, ca.vertcat(*rows)]),
-        path_lower=(*phase.path_lower, *(-math.inf,) * added),
-        path_upper=(*phase.path_upper, *(0.0,) * added),
-    )
+    return ca.Function(f"{rate.name()}_held", [x, u, k, p], [xdot, ca.vertcat(*rows)])

@@ -46,11 +46,17 @@ def edges_with_half_lap(lap_length, bend_radius, transition_length) -> list:
 
 
 def build_mesh(
-    problem: Problem, method: Collocation, start_m: float, finish_m: float | None = None
+    problem: Problem,
+    method: Collocation,
+    start_m: float,
+    finish_m: float | None = None,
+    span: tuple[float, float] | None = None,
 ) -> Mesh:
     """Knots on every region boundary and half-lap mark; pieces shared out by length.
 
-    The mesh runs from ``start_m`` to ``finish_m`` (default the event's distance) [m]. A
+    The mesh runs from ``start_m`` to ``finish_m`` (default the event's distance) [m]; the
+    method's intervals are shared out over ``span`` [m] (default the mesh's own run), of
+    which this mesh may be a part (:attr:`pacing.optimal.ocp.Phase.mesh_span`). A
     ``method.coarse`` mesh keeps only the half-lap marks between the first and the last lap
     (one interval per half lap there): the quick solve that starts a long race's
     (:mod:`pacing.optimal.warm`).
@@ -71,7 +77,8 @@ def build_mesh(
     share = np.diff([pt[0] for pt in points]) * np.where(
         starts < lap, method.first_lap_refinement, 1.0
     )
-    counts = np.maximum(1, np.round(share / share.sum() * method.intervals)).astype(int)
+    total = share.sum() if span is None else _weighted_length(span, lap, method)
+    counts = np.maximum(1, np.round(share / total * method.intervals)).astype(int)
     recipes = []
     for (_, la, ea), (_, lb, eb), n in zip(points[:-1], points[1:], counts, strict=True):
         recipes += [(la, ea, lb, eb, k / n) for k in range(n)]
@@ -83,6 +90,13 @@ def build_mesh(
     return Mesh(
         tuple(recipes), start_m, finish, tuple(i for i, _ in marks), tuple(f for _, f in marks)
     )
+
+
+def _weighted_length(span: tuple[float, float], lap: float, method: Collocation) -> float:
+    """The length of ``span`` [m] with its part in the first lap weighted as it is refined."""
+    start, end = span
+    first_lap = max(0.0, min(lap, end) - start)
+    return end - start + (method.first_lap_refinement - 1.0) * first_lap
 
 
 def knot_positions(mesh: Mesh, lap_length, bend_radius, transition_length):

@@ -37,6 +37,7 @@ __all__ = [
     "OptimalControlProblem",
     "Phase",
     "PhaseEnds",
+    "RepeatedLap",
     "StatementBuilder",
 ]
 
@@ -129,6 +130,10 @@ class Phase:
     guess: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
     """``sigma -> (states (n_x, k), control (k,))``: the initial guess at any points; for a
     free end it is called with points over ``[start, end_guess]``."""
+    mesh_span: tuple[float, float] | None = None
+    """Distances [m] over which a distance phase's mesh shares out the method's intervals:
+    the whole race when the phase is a part of it (:mod:`pacing.optimal.envelope`), so that
+    each part is as fine as the whole; None: the phase's own start and end."""
 
     def __post_init__(self):
         if self.domain == "distance" and self.end is None:
@@ -157,6 +162,25 @@ class Phase:
             "speed_com_mps": x[self.speed_state],
             "w_prime_balance_j": x[self.w_prime_state] * W_SCALE,
         }
+
+
+@dataclass(frozen=True)
+class RepeatedLap:
+    """A phase of one lap that stands for ``laps`` laps from race distance ``first_m``.
+
+    The phase itself runs over the block's first lap (``first_m`` to ``first_m`` plus a
+    lap: the track is the same every lap); its states are the block's middle lap's, the
+    lap ``(laps - 1)/2`` laps after the first.
+    """
+
+    phase: str
+    laps: int
+    first_m: float
+
+    @property
+    def centre(self) -> float:
+        """Laps from the block's first lap to the lap the phase states [-]."""
+        return (self.laps - 1) / 2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -205,6 +229,15 @@ class OptimalControlProblem:
     parameter_values: tuple[float, ...] | None = None
     """Values of a statement's own parameter vector, by :attr:`parameter_names`; None for
     the model's, from :attr:`problem`."""
+    smoothed_joins: tuple[tuple[str, str, float], ...] = ()
+    """Where the smoothing penalty runs on across a join of two distance phases ``(a, b,
+    eps)``: ``eps (u_b - u_a)^2 / gap`` between ``a``'s last collocation point and ``b``'s
+    first, as within a phase (``a`` may be ``b``: a lap that stands for many, joined to
+    itself; ``eps`` then counts its joins)."""
+    repeated: tuple[RepeatedLap, ...] = ()
+    """Phases of one lap that each stand for a block of laps (a long race's middle,
+    :func:`pacing.optimal.envelope.enveloped`); the ride reads them lap by lap
+    (:func:`pacing.optimal.envelope.unrolled`)."""
 
     def __post_init__(self):
         names, n = self.parameter_names, len(PARAMETER_NAMES)

@@ -159,8 +159,11 @@ class PacingOptimizer:
         )
         """The compiled library the NLP is evaluated with, or None (CasADi's VM)."""
         self.pending: background.PendingLibrary | None = None  # a compile beside the VM's
-        auto = self.settings.compile == "auto" and not (self.AUTO_COMPILES or self.method.coarse)
-        if self.library is None and auto:  # (a coarse start's NLP is solved once: not compiled)
+        # Not beside a coarse start's NLP (solved once), nor beside a statement of blocks of
+        # laps: its many phases took gcc 20 s for the hour, which the VM solves in 3.
+        quick = self.method.coarse or bool(self.statement.repeated)
+        auto = self.settings.compile == "auto" and not (self.AUTO_COMPILES or quick)
+        if self.library is None and auto:
             self.pending = background.start(nlp, self.transcription.derivative_nlp)
         self._use(self.library)
         self.lbg, self.ubg = self.transcription.lbg, self.transcription.ubg
@@ -190,6 +193,14 @@ class PacingOptimizer:
     def warm_from(self, solution: Mapping[str, Any]) -> None:
         """Start the next warm :meth:`solve` from ``solution``'s x, lam_x, lam_g (this NLP's)."""
         self._previous = {k: np.ravel(solution[k]).astype(float) for k in ("x", "lam_x", "lam_g")}
+
+    @property
+    def structure(self) -> tuple:
+        """What fixes the NLP's shape: each phase's name, domain, states and mesh.
+
+        Two optimisers of one structure have one NLP, whose solutions start each other.
+        """
+        return _structure(self.statement)
 
     @property
     def intervals(self) -> dict[str, int]:

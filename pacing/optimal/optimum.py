@@ -17,6 +17,7 @@ import numpy as np
 
 from pacing.integrate import hermite_crossing
 from pacing.model.dynamics import AUX_NAMES, PARAMETER_NAMES, build_model
+from pacing.optimal.envelope import block_laps, block_splits, lap_changes, unrolled
 from pacing.optimal.ocp import OptimalControlProblem
 from pacing.optimal.transcription import PhaseTrajectory, Transcription
 from pacing.ride import SERIES_NAMES, Ride, Split, jsonable, laps_from_splits
@@ -315,6 +316,7 @@ def _splits(tr: Transcription, statement: OptimalControlProblem, x, pvec, series
     names = [pm.phase.name for pm in tr.phases]
     parts, nodes = tr.unpack(x), tr.nodes(x, pvec)
     lap = statement.problem.velodrome.lap_length_m
+    laps = block_laps(statement, nodes, lap_changes(statement, tr, x))
     out: list[Split] = []
     for pm, traj in list(zip(tr.phases, nodes, strict=True))[names.index(statement.splits_phase) :]:
         if pm.mesh is None:
@@ -323,11 +325,12 @@ def _splits(tr: Transcription, statement: OptimalControlProblem, x, pvec, series
             out += [sp for sp in crossed_splits(series, lap) if low < sp.distance_m <= high]
             continue
         knots = tr.knots(pm, pvec)
-        times = pm.phase.ride_values(knots, parts[f"{pm.phase.name}.X"])["time_s"]
-        out += [
-            Split(float(knots[i]), float(times[i]), flag)
-            for i, flag in zip(pm.mesh.lap_marks, pm.mesh.lap_flags, strict=True)
-        ]
+        marks = list(zip(pm.mesh.lap_marks, pm.mesh.lap_flags, strict=True))
+        if pm.phase.name not in laps:
+            times = pm.phase.ride_values(knots, parts[f"{pm.phase.name}.X"])["time_s"]
+            out += [Split(float(knots[i]), float(times[i]), flag) for i, flag in marks]
+            continue
+        out += block_splits(laps[pm.phase.name], traj, knots, marks, lap)
     return tuple(out)
 
 
@@ -403,12 +406,20 @@ def optimal_pacing(
         What IPOPT reported.
     """
     pvec = raw["parameters"]
-    nodes = ride_quantities(
-        join_phases(tr.nodes(raw["x"], pvec), linked=True), statement.track, pvec
+    nodes = ride_quantities(ride_nodes(tr, statement, raw), statement.track, pvec)
+    changes = lap_changes(statement, tr, raw["x"])
+    dense = join_phases(
+        unrolled(statement, tr.dense(raw["x"], pvec, DENSE_POINTS), changes), linked=False
     )
-    dense = join_phases(tr.dense(raw["x"], pvec, DENSE_POINTS), linked=False)
     series = ride_quantities(dense, statement.track, pvec, clip=True)
     return OptimalPacing(**ride_fields(tr, statement, raw, stats, nodes, series))
+
+
+def ride_nodes(tr: Transcription, statement: OptimalControlProblem, raw: dict) -> dict:
+    """:func:`join_phases` of a solve's nodes, a block of laps as its laps (``unrolled``)."""
+    nodes = tr.nodes(raw["x"], raw["parameters"])
+    changes = lap_changes(statement, tr, raw["x"])
+    return join_phases(unrolled(statement, nodes, changes), linked=True)
 
 
 def knot_pacing(
@@ -421,9 +432,7 @@ def knot_pacing(
     :func:`optimal_pacing`'s dense series, splits and laps (benchmarks/README.md).
     """
     pvec = raw["parameters"]
-    nodes = ride_quantities(
-        join_phases(tr.nodes(raw["x"], pvec), linked=True), statement.track, pvec
-    )
+    nodes = ride_quantities(ride_nodes(tr, statement, raw), statement.track, pvec)
     return OptimalPacing(
         problem=statement.problem,
         finish_time_s=float(nodes["time_s"][-1]),

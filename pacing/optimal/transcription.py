@@ -80,7 +80,7 @@ class Transcription:
 
     def __init__(self, ocp: OptimalControlProblem, method: Collocation):
         self.method = method
-        self.tau, cmat, dvec = collocation_matrices(method.degree, method.scheme)
+        self.tau, *self._matrices = collocation_matrices(method.degree, method.scheme)
         self.phases = tuple(self._lay_out(phase, ocp.problem) for phase in ocp.phases)
         self.names = ocp.parameter_names  # the model's, or a statement's own
         p = ca.MX.sym("p", len(self.names))
@@ -89,6 +89,7 @@ class Transcription:
         pq = _substituted(p, free, self.free, self.names)  # the free parameters in place
         q = {name: pq[i] for i, name in enumerate(self.names)}
         self._blocks: list[tuple[str, tuple[int, int]]] = []
+        self._maps: dict[tuple, tuple[ca.Function, ca.Function]] = {}
         self._g: list[tuple[ca.MX, float, float]] = []
         self.g_blocks: list[tuple[str, tuple[int, int]]] = []
         """The constraints ``g`` in order, as ``(name, (rows, cols))`` blocks (column-major):
@@ -98,14 +99,17 @@ class Transcription:
         knots: dict[str, ca.MX] = {}
         ends: dict[str, PhaseEnds] = {}
         penalty: ca.MX | float = 0
+        controls: dict[str, ca.MX] = {}
         for pm in self.phases:  # in ride order, in the NLP as in the statement
             x, xc, u, end = self._variables(pm, symbols)
+            controls[pm.phase.name] = u
             knots[pm.phase.name], h = self._knots(pm, p, end)  # the mesh: never free
             variables = ca.vertcat(*[ca.vec(s) for s in symbols], free)
-            args = (x, xc, u, knots[pm.phase.name], h, pq, cmat, dvec, variables)
+            args = (x, xc, u, knots[pm.phase.name], h, pq, variables)
             self._collocate(pm, ocp.track, *args)
             ends[pm.phase.name] = PhaseEnds(x[:, 0], x[:, -1], knots[pm.phase.name][0], end)
             penalty += self._smoothing(pm, u, ocp.problem)
+        penalty += self._joins(ocp, controls)
         if self.free:  # last, so the phases' variables lead as in a statement without them
             symbols.append(free)
             self._blocks.append((FREE_BLOCK, (len(self.free), 1)))
@@ -131,7 +135,7 @@ class Transcription:
     # ---- building ----------------------------------------------------------------------------
     def _lay_out(self, phase: Phase, problem: Problem) -> PhaseMesh:
         if phase.domain == "distance":
-            mesh = build_mesh(problem, self.method, phase.start, phase.end)
+            mesh = build_mesh(problem, self.method, phase.start, phase.end, phase.mesh_span)
             return PhaseMesh(phase, len(mesh.recipes) - 1, mesh, None)
         n = phase.intervals or self.method.time_intervals
         grading = np.geomspace(1.0, phase.grading, n)
@@ -167,13 +171,25 @@ class Transcription:
         h = ca.reshape(duration * ca.DM(fractions), 1, pm.intervals)
         return pm.phase.start + duration * ca.DM(shares), h
 
+    def _mapped(self, phase: Phase, track: ca.Function, n: int, differentiable: list[bool]):
+        """The phase's interval function mapped over ``n`` intervals, and told its inputs.
+
+        Phases of one rate (a long race's parts and blocks of laps) share one function, so
+        the NLP's generated code holds it once, not once a phase.
+        """
+        key = (phase.rate, phase.distance_state, len(phase.states), track, n, tuple(differentiable))
+        if key not in self._maps:
+            interval = _interval_function(phase, track, self.method.degree, *self._matrices)
+            self._maps[key] = (interval.map(n), _told_inputs(interval, differentiable).map(n))
+        return self._maps[key]
+
     def _add(self, expr, lower, upper, told=None, *, name: str) -> None:
         """Constraints ``lower <= expr <= upper``; ``told``: ``expr`` from told inputs."""
         self.g_blocks.append((name, expr.shape))
         self._g.append((ca.vec(expr), lower, upper))
         self._g_told.append(ca.vec(expr if told is None else told))
 
-    def _collocate(self, pm, track, x, xc, u, knots, h, p, cmat, dvec, variables) -> None:
+    def _collocate(self, pm, track, x, xc, u, knots, h, p, variables) -> None:
         """Collocation residuals, continuity and path constraints of every interval.
 
         Each also as computed by the interval function told which inputs do not depend on
@@ -187,10 +203,10 @@ class Transcription:
             trk = track.map(d * n)(ca.reshape(at, 1, d * n), p)  # interval by interval
         else:
             trk = ca.DM.zeros(track.size1_out(0), d * n)  # read from the distance state
-        interval = _interval_function(phase, track, d, cmat, dvec)
         args = (x[:, :-1], xc, u, h, trk, ca.repmat(p, 1, n))
-        res, x_end, path = interval.map(n)(*args)
-        told = _told_inputs(interval, [_depends(a, variables) for a in args]).map(n)(*args)
+        mapped, told_map = self._mapped(phase, track, n, [_depends(a, variables) for a in args])
+        res, x_end, path = mapped(*args)
+        told = told_map(*args)
         self._add(res, 0.0, 0.0, told[0], name=f"{phase.name}.res")
         self._add(x_end - x[:, 1:], 0.0, 0.0, told[1] - x[:, 1:], name=f"{phase.name}.cont")
         # ``path`` is (paths x d, n): per interval, per collocation point, every path row.
@@ -209,6 +225,17 @@ class Transcription:
         points = self._points(pm, self._nominal_knots(pm, problem))
         jumps = u[1:] - u[:-1]
         return pm.phase.smoothing * ca.sum2(jumps**2 / ca.DM(np.diff(points)).T)
+
+    def _joins(self, ocp: OptimalControlProblem, controls: dict[str, ca.MX]):
+        """The smoothing penalty across the statement's :attr:`smoothed_joins`."""
+        penalty: ca.MX | float = 0
+        meshes = {pm.phase.name: pm for pm in self.phases}
+        for a, b, eps in ocp.smoothed_joins:
+            first, last = (self._points(meshes[n], self._nominal_knots(meshes[n], ocp.problem))
+                           for n in (b, a))  # fmt: skip
+            gap = first[0] - meshes[b].phase.start + meshes[a].phase.end - last[-1]
+            penalty += eps * (controls[b][0, 0] - controls[a][0, -1]) ** 2 / gap
+        return penalty
 
     @staticmethod
     def _nominal_knots(pm: PhaseMesh, problem: Problem) -> np.ndarray:
