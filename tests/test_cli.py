@@ -656,6 +656,8 @@ def test_a_path_given_as_an_empty_string_is_bad_input(capsys, monkeypatch, argv,
         (["optimize", "--intervals", "8"], "argument --intervals: 8 is outside [16, 20000]"),
         (["optimize", "--intervals", "1e3"], "argument --intervals: '1e3' is not a whole number"),
         (["optimize", "--degree", "10"], "argument --degree: 10 is outside [1, 9]"),
+        (["optimize", "--block-laps", "-1"], "argument --block-laps: -1 is outside [0, 10000]"),
+        (["cache", "build", "--block-laps", "x"], "argument --block-laps: 'x' is not a whole"),
         (["optimize", "--max-iterations", "-1"], "argument --max-iterations: -1 is outside [1, "),
     ],
 )

@@ -6,7 +6,7 @@ import argparse
 import time
 
 from pacing.cli._common import CommandError, add_problem_options
-from pacing.cli.optimize import add_mesh_options
+from pacing.cli.optimize import add_mesh_options, mesh_method
 
 
 def _listed(entries) -> None:
@@ -37,11 +37,10 @@ def _show(args) -> int:
 def _build(args) -> int:
     from pacing.io.problems import load_problem
     from pacing.optimal.nlp_cache import build_library, cached_library, nlp_key
-    from pacing.optimal.optimizer import Collocation, IpoptSettings, PacingOptimizer
+    from pacing.optimal.optimizer import IpoptSettings, PacingOptimizer
 
     problem = load_problem(args.problem, args.overrides)
-    settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}
-    method = Collocation(**{k: v for k, v in settings.items() if v is not None})
+    method = mesh_method(args)
     from pacing.team.optimizer import TeamOptimizer  # a team's NLP serves all its plans
 
     kind = PacingOptimizer if problem.team is None else TeamOptimizer

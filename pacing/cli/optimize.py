@@ -22,6 +22,8 @@ from pacing.cli.team import add_order_option, add_turns_option, add_turns_out_op
 
 INTERVALS = (16, 20000)
 """Range of ``--intervals``: :class:`pacing.optimal.collocation.Collocation`'s ``intervals``."""
+BLOCK_LAPS = (0, 10000)
+"""Range of ``--block-laps``: :class:`pacing.optimal.collocation.Collocation`'s ``block_laps``."""
 DEGREES = (1, 9)
 """Range of ``--degree``: :class:`pacing.optimal.collocation.Collocation`'s ``degree``."""
 ITERATIONS = (1, 100000)
@@ -71,10 +73,9 @@ def _check_team(args, problem) -> None:
 
 def _settings(args):
     """The mesh and IPOPT settings the arguments give."""
-    from pacing.optimal.optimizer import Collocation, IpoptSettings
+    from pacing.optimal.optimizer import IpoptSettings
 
-    settings = {"intervals": args.intervals, "degree": args.degree, "scheme": args.scheme}
-    method = Collocation(**{k: v for k, v in settings.items() if v is not None})
+    method = mesh_method(args)
     ipopt = IpoptSettings(
         compile=args.compile,
         **({} if args.max_iterations is None else {"max_iterations": args.max_iterations}),
@@ -223,8 +224,21 @@ def _write_outputs(args, result) -> None:
     write_ride_outputs(args, result, "ride_figure")
 
 
+def mesh_method(args):
+    """The :class:`Collocation` of ``--intervals``, ``--degree``, ``--scheme``, ``--block-laps``."""
+    from pacing.optimal.collocation import Collocation
+
+    settings = {
+        "intervals": args.intervals,
+        "degree": args.degree,
+        "scheme": args.scheme,
+        "block_laps": args.block_laps,
+    }
+    return Collocation(**{k: v for k, v in settings.items() if v is not None})
+
+
 def add_mesh_options(p: argparse.ArgumentParser) -> None:
-    """Add ``--intervals``, ``--degree`` and ``--scheme`` (:class:`Collocation`'s)."""
+    """Add ``--intervals``, ``--degree``, ``--scheme`` and ``--block-laps`` (a Collocation's)."""
     p.add_argument(
         "--intervals",
         type=integer_in(*INTERVALS, "collocation intervals"),
@@ -238,6 +252,13 @@ def add_mesh_options(p: argparse.ArgumentParser) -> None:
         help=f"collocation points per interval, {DEGREES[0]} to {DEGREES[1]} (3)",
     )
     p.add_argument("--scheme", choices=("radau", "legendre"), help="collocation points (radau)")
+    p.add_argument(
+        "--block-laps",
+        type=integer_in(*BLOCK_LAPS, "laps a block of a long race's middle"),
+        metavar="N",
+        help="a long race's middle laps in blocks of at most N, each solved as its middle lap "
+        "(12); 0: every lap on the mesh",
+    )
 
 
 def add_compile_option(p: argparse.ArgumentParser, auto: str = AUTO_HELP) -> None:
