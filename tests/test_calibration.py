@@ -240,6 +240,25 @@ def test_not_converging_says_so(noisy):
     assert not result.converged
 
 
+def test_stopping_at_the_step_tolerance_leaves_the_values_where_a_finer_one_would(
+    noisy, monkeypatch
+):
+    # STEP_TOLERANCE stops the fit when a step moves every value by less than that fraction
+    # of its standard error; run on to a hundredth, the values must not move by more than it
+    from pacing.calibration import least_squares
+
+    file, splits, _ = noisy
+    stopped = calibrate(start_problem(), file, splits, clock_offset_s=OFFSET_S)
+    tolerance = least_squares.STEP_TOLERANCE
+    monkeypatch.setattr(least_squares, "STEP_TOLERANCE", 0.01)
+    finer = calibrate(start_problem(), file, splits, clock_offset_s=OFFSET_S)
+    assert stopped.converged and finer.converged
+    assert finer.iterations >= stopped.iterations
+    for name, value in stopped.parameters.items():
+        moved = abs(finer.parameters[name].value - value.value)
+        assert moved < tolerance * value.std, name
+
+
 def test_design_precision_shrinks_with_spread_of_speeds():
     problem = Problem()
     narrow = design_precision(problem, [Block(10, speed_kmh=45), Block(10, speed_kmh=48)],

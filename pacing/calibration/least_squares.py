@@ -25,13 +25,17 @@ __all__ = [
     "precision",
 ]
 
-STEP_TOLERANCE = 0.01
+STEP_TOLERANCE = 0.05
 """The fit has converged when a step moves every value by less than this fraction of its
 standard error (or a millionth of its :data:`SCALES`, for a session without noise), or
 lowers the squared residuals by less than :data:`COST_TOLERANCE` of themselves. Finer
-steps would chase the model's own jitter: the discrete ride is piecewise smooth (RK4 stages
+steps chase the model's own jitter: the discrete ride is piecewise smooth (RK4 stages
 cross the clothoid's corners as a parameter moves), which leaves the squared residuals
-uneven at about 1e-7 of themselves near the minimum."""
+uneven at about 1e-7 of themselves near the minimum, and the last steps to a twentieth of
+the standard error move each value by 0.005-0.03 of it. A twentieth, not a hundredth
+(measured, benchmarks/README.md, "A twentieth of the standard error"): a one-hour session's
+fit takes 6 tangent roll-outs instead of 8, and its values move by at most 0.018 of their
+standard errors (the four real sessions of the tests: the drag area by at most 0.008)."""
 
 COST_TOLERANCE = 1e-9
 """Relative decrease of the squared residuals below which a step has converged."""
