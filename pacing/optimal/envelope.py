@@ -42,7 +42,6 @@ from pacing.ride import Split
 __all__ = [
     "CLOSE_LAPS",
     "OPEN_LAPS",
-    "RepeatedLap",
     "block_laps",
     "block_splits",
     "blocks",
