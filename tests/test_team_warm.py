@@ -1,4 +1,5 @@
-"""The team search's warm starts and its batches (issue 29, item 4; issue 23, item 7)."""
+"""The team search's warm starts, its batches and its solves ahead (issue 29, item 4; issue 23,
+item 7)."""
 
 import pytest
 import test_team_search
@@ -32,10 +33,28 @@ def test_warm_started_plans_solved_at_once_are_those_solved_one_after_another(sh
     assert [r.finish_time_s for r in rides[2]] == [r.finish_time_s for r in rides[1]]
 
 
-def test_every_batch_of_the_search_fills_both_workers(short):
+@pytest.fixture(scope="module")
+def two(short):
+    """The 2 km squad's search on two workers, with its progress reports."""
     problem, optimizer, _ = short
     reports = []
     search = optimize_team(problem, optimizer=optimizer, workers=2, progress=reports.append)
+    return search, reports
+
+
+def test_solving_ahead_leaves_the_plans_tried_and_the_ride_found_as_they_are(short, two):
+    problem, optimizer, _ = short
+    search, _ = two
+    alone = optimize_team(problem, optimizer=optimizer, workers=1)
+    assert search.tried == alone.tried  # the same plans in the same order, to the last bit
+    assert search.best.finish_time_s == alone.best.finish_time_s
+    begun, taken = search.ahead
+    assert 1 <= taken <= begun  # the idle worker solved ahead, and some of it was asked for
+    assert alone.ahead == (0, 0)
+
+
+def test_every_batch_of_the_search_fills_both_workers(two):
+    search, reports = two
     solved = [r.solved for r in reports]
     sizes = [b - a for a, b in zip([0, *solved[:-2]], solved[:-1], strict=True)]
     assert len(sizes) == search.batches and sum(sizes) == search.solves

@@ -49,6 +49,7 @@ import numpy as np
 from pacing.optimal.collocation import Collocation
 from pacing.optimal.optimizer import IpoptSettings
 from pacing.problem import Problem, TurnPlan, check_problem
+from pacing.team.ahead import next_plan
 from pacing.team.moves import (
     _distinct_orders,
     change_moves,
@@ -106,6 +107,10 @@ in the search, with 20 (a change moved differs by about 5, a segment given to an
 turn or a split with a merge by 12-15, a regular plan of another length by 75), the
 warm-started moves near the best plans took 160-241 iterations where the guess took 35-60:
 the same plans and the same 233.728 s in 1.7 times the CPU."""
+SOLVE_AHEAD = True
+"""While a batch waits for its longest solve, an idle worker solves the plan the search will
+ask for next (:mod:`pacing.team.ahead`); False: it waits. Only without warm starts
+(:data:`WARM_WITHIN` None), where a plan's ride does not depend on when it is solved."""
 LATER_SOLVES = {"starts": 24, "turns": 10, "orders": 2}
 """Solves a search has typically left after each step begins (the built-in squad's, measured:
 benchmarks/README.md): the time left in :class:`SearchProgress` is estimated from them."""
@@ -142,6 +147,10 @@ class TeamSearch:
     """Time of the whole search, build included [s]."""
     batches: int = 0
     """Batches of solves."""
+    ahead: tuple[int, int] = (0, 0)
+    """Plans an idle worker solved ahead of the search (:mod:`pacing.team.ahead`), and how
+    many of them the search then asked for (timing decides both; the plans tried and the
+    ride found are the same without)."""
 
     @property
     def solves(self) -> int:
@@ -195,7 +204,9 @@ class _Search:
         self.stage = "done"
         self.report()
         wall = time.perf_counter() - self.started
-        return TeamSearch(best, tuple(self.tried), self.optimizer.build_s, wall, self.batches)
+        ahead = (self.pool.counts["ahead"], self.pool.counts["used"])
+        tried, build = tuple(self.tried), self.optimizer.build_s
+        return TeamSearch(best, tried, build, wall, self.batches, ahead)
 
     def report(self) -> None:
         """Call the progress callback with where the search is."""
@@ -234,6 +245,9 @@ class _Search:
         found, before = False, self.best_s
         starts = [self.start_for(plan) for plan in new]
         for plan, ride in zip(new, self.pool.solve(new, starts), strict=True):
+            if ride is None:  # a replay's plan still being solved (pacing.team.ahead): not faster
+                self.tried.append((plan, math.nan))
+                continue
             self.last = ride
             finish = ride.finish_time_s if ride.success else None
             self.tried.append((plan, math.nan if finish is None else finish))
@@ -352,6 +366,19 @@ class _Search:
         return False
 
 
+def _steps(search: _Search, first: TurnPlan, orders: int) -> None:
+    """The search's steps from ``first`` (the module's 1-3), ``orders`` other orders a round."""
+    _starts(search, first)
+    if search.best is None:
+        return
+    search.turns()
+    while orders and len(search.tried) < search.budget:
+        search.stage = "orders"
+        if not search.solve(_orders(search.optimizer, search.leader, orders)):
+            break
+        search.turns()
+
+
 def _orders(optimizer: TeamOptimizer, ride: TeamPacing, count: int) -> list[TurnPlan]:
     """The ``count`` other orders of ``ride``'s plan with the best first-order gains."""
     plan = ride.plan
@@ -429,21 +456,20 @@ def optimize_team(
     optimizer = optimizer or TeamOptimizer(canonical, method, solver=solver)
     optimizer.check_compatible(canonical)
     first = default_plan(canonical) if plan is None else renamed(plan, inverse(order))
-    with Workers(optimizer, workers, canonical) as pool:
-        search = _Search(optimizer, max_solves, pool, progress, t0)
-        _starts(search, first)
-        if search.best is None:  # no search from a failed solve: its ride says why
-            failed = search.last
-            assert failed is not None  # max_solves >= 1: the first plan was solved
-            best = failed
-        else:
-            search.turns()
-            while orders and len(search.tried) < search.budget:
-                search.stage = "orders"
-                if not search.solve(_orders(optimizer, search.leader, orders)):
-                    break
-                search.turns()
-            best = search.leader
+
+    def steps(pool, report=None) -> _Search:  # the whole search with ``pool`` (or a replay's)
+        search = _Search(optimizer, max_solves, pool, report, t0)
+        _steps(search, first, orders)
+        return search
+
+    ahead = partial(next_plan, steps) if SOLVE_AHEAD and WARM_WITHIN is None else None
+    with Workers(optimizer, workers, canonical, ahead=ahead) as pool:
+        search = steps(pool, progress)
+    if search.best is None:  # no search from a failed solve: its ride says why
+        assert search.last is not None  # max_solves >= 1: the first plan was solved
+        best = search.last
+    else:
+        best = search.leader
     if order != tuple(range(len(order))):  # the ride of the problem as given, its riders' order
         search.tried = [(renamed(p, order), t) for p, t in search.tried]
         best = as_listed(optimizer, problem, best, order)

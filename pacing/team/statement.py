@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 
 import casadi as ca
 import numpy as np
@@ -102,6 +102,10 @@ changes, 247.611 s against 247.597 s)."""
 SEGMENT_SHIFT_M = 1e-6
 """A point at a segment's end takes that segment's values (Radau points lie in (0, 1])."""
 
+PLAN_VALUES_KEPT = 1024
+"""Plans whose parameter values :meth:`TeamLayout.plan_values` keeps (3.3 kB each for the
+4 km's 32 segments; a search ranks a few hundred)."""
+
 GUESS_SPEED_MPS = 16.5
 """Speed the initial guess settles to [m/s] (59 km/h, a team pursuit's pace)."""
 
@@ -164,20 +168,11 @@ class TeamLayout:
 
         Per segment each rider's drafting factor (:meth:`pacing.problem.Drafting.line_factors`:
         by position, the leader's by how many ride behind), presence, whether they swung off
-        the front at the change the segment begins with, and the change flag.
+        the front at the change the segment begins with, and the change flag. Kept for the
+        last :data:`PLAN_VALUES_KEPT` plans (read-only): a search ranks every candidate by
+        them, again in each replay of it (:mod:`pacing.team.ahead`).
         """
-        plan.check(team, self.segments)
-        lines, changes = plan.segment_lines(), set(plan.change_segments())
-        masses = [r.rider.mass_kg for r in team.riders]
-        out = []
-        for k, line in enumerate(lines):
-            in_line = dict(zip(line, team.drafting.line_factors(line, masses), strict=True))
-            factor = [in_line.get(i, 1.0) for i in range(self.riders)]
-            present = [1.0 if i in line else 0.0 for i in range(self.riders)]
-            left = lines[k - 1][0] if k in changes else None
-            swung = [1.0 if i == left and i in line else 0.0 for i in range(self.riders)]
-            out += [*factor, *present, *swung, 1.0 if k in changes else 0.0]
-        return np.array(out)
+        return _plan_values(self, team, plan)
 
     def vector(self, problem: Problem, plan: TurnPlan) -> np.ndarray:
         """The whole parameter vector of ``problem`` (its team) riding ``plan``."""
@@ -186,6 +181,24 @@ class TeamLayout:
         reference = parameter_vector(problem.parameters())
         change = [team.change_distance_m, team.change_energy_j]
         return np.concatenate([reference, riders, change, self.plan_values(team, plan)])
+
+
+@lru_cache(maxsize=PLAN_VALUES_KEPT)
+def _plan_values(layout: TeamLayout, team: Team, plan: TurnPlan) -> np.ndarray:
+    plan.check(team, layout.segments)
+    lines, changes = plan.segment_lines(), set(plan.change_segments())
+    masses = [r.rider.mass_kg for r in team.riders]
+    out = []
+    for k, line in enumerate(lines):
+        in_line = dict(zip(line, team.drafting.line_factors(line, masses), strict=True))
+        factor = [in_line.get(i, 1.0) for i in range(layout.riders)]
+        present = [1.0 if i in line else 0.0 for i in range(layout.riders)]
+        left = lines[k - 1][0] if k in changes else None
+        swung = [1.0 if i == left and i in line else 0.0 for i in range(layout.riders)]
+        out += [*factor, *present, *swung, 1.0 if k in changes else 0.0]
+    values = np.array(out)
+    values.flags.writeable = False
+    return values
 
 
 def rider_values(problem: Problem, i: int) -> tuple[float, ...]:

@@ -1,16 +1,22 @@
-"""Team plans solved at once in forked copies of this process.
+"""Team plans solved at once in forked copies of this process, and ahead of the search.
 
 A forked worker holds the built (or compiled) NLP already, so nothing is built again.
-:class:`Workers` keeps one pool for a whole search (forking a pool of two, one task each and
-ending it took 0.10-0.20 s at a load of 11 on two cores, benchmarks/README.md);
-:func:`solve_plans` solves one batch.
+:class:`Workers` keeps its processes for a whole search (forking two, one task each and
+ending them took 0.10-0.20 s at a load of 11 on two cores, benchmarks/README.md);
+:func:`solve_plans` solves one batch. Each worker is a process of its own with a pipe to
+this one, so that one can be ended alone: a batch waits for its longest solve, and a worker
+that has finished meanwhile solves the plan the search will ask for next (``ahead``,
+:func:`pacing.team.ahead.next_plan`); if the next batch wants another plan, a worker still
+solving one ahead is ended and forked again.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.connection
 import os
 import warnings
+from collections.abc import Callable, Collection, Mapping
 from typing import Any
 
 from pacing._pool import can_fork as _can_fork
@@ -19,15 +25,19 @@ from pacing.problem import Problem, TurnPlan
 from pacing.team.optimizer import TeamOptimizer
 from pacing.team.result import TeamPacing
 
-__all__ = ["Workers", "solve_plans"]
+__all__ = ["Ahead", "Workers", "solve_plans"]
+
+Ahead = Callable[
+    [Mapping[TurnPlan, TeamPacing], Collection[TurnPlan], int, Problem | None], TurnPlan | None
+]
+"""``(solved, running, workers, problem) -> plan``: the plan to solve on an idle worker, given
+the rides had (by plan) and the plans being solved (None: nothing)."""
 
 _FORKED: list[tuple[TeamOptimizer, Problem | None]] = []
 """The optimiser a forked worker solves with (the parent's, copied), and the problem."""
 
-
-def _solve_forked(task: tuple[TurnPlan, TeamPacing | None]) -> TeamPacing:
-    optimizer, problem = _FORKED[0]
-    return _solve(optimizer, problem, *task)
+Task = tuple[TurnPlan, TeamPacing | None]
+"""A plan and the ride to warm-start it from (None: the statement's guess)."""
 
 
 def _solve(
@@ -37,23 +47,90 @@ def _solve(
     return optimizer.solve(problem, plan=plan, start=start, warm_start=start is not None)
 
 
+def _serve(conn: Any) -> None:
+    """A worker's life: each task received is solved and its ride (or error) sent back."""
+    quiet_worker()
+    optimizer, problem = _FORKED[0]
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:  # the parent closed the pipe: the search is over
+            return
+        try:
+            reply: tuple[bool, Any] = (True, _solve(optimizer, problem, *task))
+        except Exception as exc:  # raised again in the parent, where a batch wanted it
+            reply = (False, exc)
+        conn.send(reply)
+
+
+class _Process:
+    """One forked worker, the parent's end of its pipe, and the task it is solving."""
+
+    def __init__(self, context: Any):
+        self.conn, child = context.Pipe()
+        with warnings.catch_warnings():  # Python 3.12+ warns of threads: daemons only here
+            warnings.filterwarnings("ignore", "This process .* is multi-threaded")
+            self.process = context.Process(target=_serve, args=(child,), daemon=True)
+            self.process.start()
+        child.close()
+        self.task: Task | None = None
+        self.index: int | None = None
+        """The batch's index of a warm-started task (a cold one is matched by its plan)."""
+
+    def send(self, task: Task, index: int | None = None) -> None:
+        """Give the worker ``task`` (``index``: a warm start's place in the batch)."""
+        self.task, self.index = task, index
+        self.conn.send(task)
+
+    def receive(self) -> tuple[bool, Any]:
+        """The task's outcome, ``(True, ride)`` or ``(False, error)``; the worker is then idle."""
+        try:
+            reply = self.conn.recv()
+        except EOFError:  # the worker ended (killed, out of memory)
+            self.process.join(timeout=5)
+            code = self.process.exitcode
+            reply = (False, RuntimeError(f"a team solve's worker process ended (exit code {code})"))
+        self.task = None
+        return reply
+
+    def end(self) -> None:
+        """End the process and close the pipe."""
+        self.conn.close()
+        self.process.terminate()
+        self.process.join()
+
+
 class Workers:
     """Up to ``workers`` forked processes solving with ``optimizer``, for as long as it is open.
 
-    Use as a context manager; the pool is forked at the first batch of more than one plan
-    and ended on leaving. With ``workers=1``, or where forking is not safe (see
+    Use as a context manager; the processes are forked at the first batch of more than one
+    plan and ended on leaving. With ``workers=1``, or where forking is not safe (see
     :func:`_can_fork`), or when no process can be had, the plans are solved one after
     another in this process; the rides are the same either way. ``problem``: the squad
-    solved (default the optimiser's own, :attr:`TeamOptimizer.template`).
+    solved (default the optimiser's own, :attr:`TeamOptimizer.template`). ``ahead``
+    (:data:`Ahead`): what a worker solves while a batch waits for its other solves; a ride
+    solved ahead from the guess is the ride of that plan, kept and given when a batch asks
+    for it.
     """
 
     def __init__(
-        self, optimizer: TeamOptimizer, workers: int | None = None, problem: Problem | None = None
+        self,
+        optimizer: TeamOptimizer,
+        workers: int | None = None,
+        problem: Problem | None = None,
+        ahead: Ahead | None = None,
     ):
-        self.optimizer, self.problem = optimizer, problem
+        self.optimizer, self.problem, self.ahead = optimizer, problem, ahead
         self.workers = max(1, workers or os.cpu_count() or 1)
-        self._pool: Any = None
+        self._processes: list[_Process] | None = None
         self._failed = False
+        self._context: Any = None
+        self.solved: dict[TurnPlan, TeamPacing] = {}
+        """Every ride solved from the guess, by plan."""
+        self.counts = {"ahead": 0, "used": 0, "ended": 0}
+        """Plans begun ahead, those a batch then took, and workers ended solving one ahead."""
+        self.begun_ahead: set[TurnPlan] = set()
+        self.failed_ahead: set[TurnPlan] = set()
         self.prepares_warm_start = False
         """Build the warm-start solver before forking (set by a search that warm-starts)."""
 
@@ -64,11 +141,11 @@ class Workers:
         self.close()
 
     def close(self) -> None:
-        """End the pool (if one was forked)."""
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
+        """End the worker processes (if any were forked)."""
+        for process in self._processes or []:
+            process.end()
+        if self._processes is not None:
+            self._processes = None
             _FORKED.clear()
 
     def solve(
@@ -81,27 +158,145 @@ class Workers:
         statement's guess (default: every plan from the guess).
         """
         tasks = list(zip(plans, starts or [None] * len(plans), strict=True))
-        pool = self._open() if len(plans) > 1 else None
-        if pool is None:
-            return [_solve(self.optimizer, self.problem, *task) for task in tasks]
-        return pool.map(_solve_forked, tasks, chunksize=1)
+        if self._open(len(tasks)):
+            return _Batch(self, tasks).run()
+        rides = [_solve(self.optimizer, self.problem, *task) for task in tasks]
+        for (plan, start), ride in zip(tasks, rides, strict=True):
+            if start is None:
+                self.solved[plan] = ride
+        return rides
 
-    def _open(self):
-        """The pool, forked on first use; None where it cannot be."""
-        if self._pool is not None or self._failed or self.workers < 2 or not _can_fork():
-            return self._pool
+    def _open(self, count: int) -> bool:
+        """Whether the plans go to forked workers (forked now if ``count`` > 1 and it can)."""
+        if self._processes is not None:
+            return True
+        if count < 2 or self._failed or self.workers < 2 or not _can_fork():
+            return False
         if self.prepares_warm_start:  # so that every worker has it
             self.optimizer.prepare_warm_start()
         _FORKED[:] = [(self.optimizer, self.problem)]
-        context = multiprocessing.get_context("fork")
+        self._context = multiprocessing.get_context("fork")
+        forked: list[_Process] = []
         try:
-            with warnings.catch_warnings():  # Python 3.12+ warns of threads: daemons only here
-                warnings.filterwarnings("ignore", "This process .* is multi-threaded")
-                self._pool = context.Pool(self.workers, quiet_worker)
+            forked += [_Process(self._context) for _ in range(self.workers)]
         except OSError:  # no process to be had (out of memory, a process limit)
+            for process in forked:
+                process.end()
             _FORKED.clear()
             self._failed = True
-        return self._pool
+            return False
+        self._processes = forked
+        return True
+
+    def _renew(self, process: _Process, *, ended: bool = False) -> None:
+        """Fork a worker in the place of ``process`` (``ended``: one solving ahead, ended)."""
+        assert self._processes is not None
+        process.end()
+        self.counts["ended"] += ended
+        self._processes[self._processes.index(process)] = _Process(self._context)
+
+
+class _Batch:
+    """One batch of :meth:`Workers.solve` on the forked workers, with solves ahead."""
+
+    def __init__(self, workers: Workers, tasks: list[Task]):
+        self.workers, self.tasks = workers, tasks
+        self.rides: list[TeamPacing | None] = [None] * len(tasks)
+        self.waiting = list(range(len(tasks)))
+        self._take_solved()
+
+    @property
+    def processes(self) -> list[_Process]:
+        assert self.workers._processes is not None
+        return self.workers._processes
+
+    def run(self) -> list[TeamPacing]:
+        """Send every task to a worker, solve ahead while waiting, and return the rides."""
+        asked = False  # whether ``ahead`` was asked since the last ride came back
+        while any(ride is None for ride in self.rides):
+            idle = [p for p in self.processes if p.task is None]
+            while self.waiting and idle:
+                if self._send(idle[-1], self.waiting.pop(0)):
+                    idle.pop()
+            if self.waiting:  # every worker busy: end one solving ahead, if one is
+                spare = [p for p in self.processes if not self._wanted(p)]
+                if spare:
+                    self.workers._renew(spare[0], ended=True)
+                    continue
+            elif idle and not asked:
+                asked = self._ahead(idle[0])
+            busy = [p.conn for p in self.processes if p.task is not None]
+            for conn in multiprocessing.connection.wait(busy):
+                self._receive(next(p for p in self.processes if p.conn is conn))
+                asked = False
+        return [ride for ride in self.rides if ride is not None]
+
+    def _running(self) -> set[TurnPlan]:
+        return {p.task[0] for p in self.processes if p.task is not None}
+
+    def _asks_for(self, plan: TurnPlan) -> bool:
+        """Whether a task of this batch still waits for ``plan``'s ride from the guess."""
+        return any(
+            ride is None and p == plan and start is None
+            for ride, (p, start) in zip(self.rides, self.tasks, strict=True)
+        )
+
+    def _wanted(self, process: _Process) -> bool:
+        """Whether this batch waits for ``process``'s task."""
+        if process.task is None:
+            return False
+        plan, start = process.task
+        return start is not None or self._asks_for(plan)
+
+    def _send(self, process: _Process, k: int) -> bool:
+        """Give task ``k`` to ``process``; False if its plan is being solved from the guess."""
+        plan, start = self.tasks[k]
+        if start is None and plan in self._running():
+            return False  # the same plan twice in a batch, or solved ahead: its ride will do
+        process.send(self.tasks[k], None if start is None else k)
+        return True
+
+    def _ahead(self, process: _Process) -> bool:
+        """Give ``process`` the plan the search asks for next (True: ``ahead`` was asked)."""
+        ahead, pool = self.workers.ahead, self.workers
+        if ahead is None:
+            return True
+        running = self._running() | pool.failed_ahead  # a failed solve: as one not faster
+        plan = ahead(pool.solved, running, pool.workers, pool.problem)
+        if plan is not None:
+            process.send((plan, None))
+            pool.counts["ahead"] += 1
+            pool.begun_ahead.add(plan)
+        return True
+
+    def _receive(self, process: _Process) -> None:
+        task, index = process.task, process.index
+        assert task is not None
+        ok, value = process.receive()
+        wanted = index is not None or self._asks_for(task[0])
+        if not ok:
+            if wanted:
+                raise value
+            if not process.process.is_alive():
+                self.workers._renew(process)
+            self.workers.failed_ahead.add(task[0])  # not asked for again; solved if a batch asks
+            return
+        if index is not None:
+            self.rides[index] = value
+        else:
+            self.workers.solved[task[0]] = value
+            self._take_solved()
+
+    def _take_solved(self) -> None:
+        """Every cold task whose plan has a ride already takes it (solved ahead, or twice)."""
+        solved = self.workers.solved
+        for k, (plan, start) in enumerate(self.tasks):
+            if self.rides[k] is None and start is None and plan in solved:
+                self.rides[k] = solved[plan]
+                if k in self.waiting:
+                    self.waiting.remove(k)
+                if plan in self.workers.begun_ahead:
+                    self.workers.counts["used"] += 1
 
 
 def solve_plans(
