@@ -2,6 +2,7 @@
 
     python benchmarks/bench_team.py          # builds into an empty cache first
     python benchmarks/bench_team.py --warm   # the compiled NLP from the user's cache only
+    python benchmarks/bench_team.py --warm --nothing-ahead   # no solves ahead on an idle worker
 
 Prints a Markdown table for benchmarks/README.md: building the team NLP (compiled into an
 empty cache, then from the cache; expanded and unexpanded for CasADi's VM), one solve of a
@@ -25,6 +26,7 @@ import casadi as ca
 from _timing import once  # benchmarks/_timing.py
 
 import pacing
+from pacing.team import search as search_module
 from pacing.team import workers
 from pacing.team.optimizer import TEAM_SETTINGS, TeamOptimizer, default_plan
 from pacing.team.search import optimize_team
@@ -70,6 +72,7 @@ def search_rows(problem, optimizer, label):
         f"full search, {label}, {os.cpu_count()} workers",
         f"{wall:.1f} s wall, {cpu:.1f} s CPU (load {load:.1f} to {os.getloadavg()[0]:.1f}), "
         f"{search.solves} solves in {search.batches} batches {sizes}, "
+        f"{search.ahead[0]} solved ahead ({search.ahead[1]} of them asked for), "
         f"{search.best.finish_time_s:.3f} s",
     )
     row(
@@ -106,6 +109,8 @@ def warm_main():
 
 
 def main():
+    if "--nothing-ahead" in sys.argv[1:]:  # the search's idle worker waits (the before)
+        search_module.SOLVE_AHEAD = False
     if "--warm" in sys.argv[1:]:
         return warm_main()
     os.environ["PACING_CACHE_DIR"] = tempfile.mkdtemp(prefix="pacing-bench-team-")
