@@ -5,7 +5,9 @@ is idle when is set by the test, not by IPOPT; the search itself, ahead and not,
 the 2 km squad in test_team_warm.py.
 """
 
+import gc
 import os
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -25,12 +27,17 @@ pytestmark = pytest.mark.skipif(
 class Ride:
     plan: TurnPlan
     pid: int
+    tag: str = ""
+    warm: bool = False
     success: bool = True
 
 
 class StandIn:
     """Solves a plan of turns ``(k,)`` in ``k`` hundredths of a second (``(999,)``: never
-    ends; ``(13,)``: raises; ``(66,)``: the worker dies)."""
+    ends; ``(13,)``: raises; ``(66,)``: the worker dies); its rides carry ``tag``."""
+
+    def __init__(self, tag=""):
+        self.tag = tag
 
     def solve(self, problem, *, plan, start, warm_start):
         (k,) = plan.turns
@@ -39,7 +46,7 @@ class StandIn:
         if k == 66:
             os._exit(3)
         time.sleep(k / 100)
-        return Ride(plan, os.getpid())
+        return Ride(plan, os.getpid(), self.tag, warm_start)
 
 
 def plan(k):
@@ -105,12 +112,85 @@ def test_the_same_plan_twice_in_a_batch_is_solved_once():
         assert rides[0] is rides[1]
 
 
+def _gone(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
 def test_workers_end_with_the_context_and_leave_nothing_running():
     with Workers(StandIn(), 2, ahead=always(plan(999))) as pool:
         pool.solve([plan(1), plan(2)])
-        processes = [p.process for p in pool._processes]
-    assert all(not p.is_alive() for p in processes)
-    assert workers._FORKED == []
+        pids = [p.process.pid for p in pool._processes]
+    assert all(_gone(pid) for pid in pids)
+
+
+def test_workers_end_when_the_pool_is_dropped_without_closing():
+    pool = Workers(StandIn(), 2)
+    pool.solve([plan(1), plan(2)])
+    pids = [p.process.pid for p in pool._processes]
+    del pool
+    gc.collect()
+    assert all(_gone(pid) for pid in pids)
+
+
+def test_a_worker_ends_when_its_pipe_ends_though_its_siblings_hold_theirs():
+    # each worker closes the ends of the pipes it inherited, its siblings' and its own
+    with Workers(StandIn(), 2) as pool:
+        pool.solve([plan(1), plan(2)])
+        first = pool._processes[0]
+        first.conn.close()
+        first.process.join(timeout=10)
+        assert first.process.exitcode == 0
+
+
+def test_workers_end_though_the_parent_handles_sigterm(monkeypatch):
+    previous = signal.signal(signal.SIGTERM, lambda *_: None)
+    try:
+        with Workers(StandIn(), 2, ahead=always(plan(999))) as pool:
+            pool.solve([plan(1), plan(2)])
+            started = time.perf_counter()
+        assert time.perf_counter() - started < workers.END_WAIT_S
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_a_plan_warm_started_and_from_the_guess_in_one_batch_gets_both_rides():
+    start = Ride(plan(5), 0)
+    with Workers(StandIn(), 2) as pool:
+        warm, cold = pool.solve([plan(5), plan(5)], [start, None])
+    assert (warm.plan, warm.warm) == (plan(5), True)
+    assert (cold.plan, cold.warm) == (plan(5), False)
+
+
+def test_workers_serve_the_next_batch_after_one_that_failed():
+    with Workers(StandIn(), 2) as pool:
+        with pytest.raises(ValueError, match="plan 13"):
+            pool.solve([plan(30), plan(13)])
+        rides = pool.solve([plan(4), plan(5)])
+    assert [r.plan for r in rides] == [plan(4), plan(5)]
+
+
+def test_a_worker_forked_again_solves_with_its_own_pool_s_optimiser():
+    with Workers(StandIn("one"), 2, ahead=always(plan(999))) as one:
+        one.solve([plan(1), plan(2)])  # plan 999 begun ahead
+        with Workers(StandIn("other"), 2) as other:
+            other.solve([plan(1), plan(2)])
+        rides = one.solve([plan(3), plan(4)])  # the worker solving 999 is forked again
+        assert one.counts["ended"] >= 1
+    assert {r.tag for r in rides} == {"one"}
+
+
+def test_a_worker_that_died_idle_is_forked_again_for_the_next_batch():
+    with Workers(StandIn(), 2) as pool:
+        pool.solve([plan(1), plan(2)])
+        dead = pool._processes[0].process
+        os.kill(dead.pid, signal.SIGKILL)
+        dead.join()
+        rides = pool.solve([plan(3), plan(4)])
+    assert [r.plan for r in rides] == [plan(3), plan(4)]
 
 
 def test_one_worker_solves_in_this_process_and_never_ahead():

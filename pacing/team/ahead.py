@@ -13,6 +13,7 @@ plan, and the plans tried and the ride found are those of a search without it.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Collection, Mapping
 from typing import Any
 
@@ -22,8 +23,11 @@ from pacing.team.result import TeamPacing
 __all__ = ["next_plan"]
 
 
-class _Wanted(Exception):
-    """A replay asked for a plan that is neither solved nor being solved."""
+class _Wanted(BaseException):
+    """A replay asked for a plan that is neither solved nor being solved.
+
+    A BaseException: no ``except Exception`` of the search's steps takes it for theirs.
+    """
 
     def __init__(self, plan: TurnPlan):
         super().__init__(plan)
@@ -76,10 +80,16 @@ def next_plan(
 
     ``steps(pool)`` runs the whole search with ``pool`` (its ``solve(plans, starts)``);
     here with a replay that answers from ``solved`` and takes each plan of ``running`` as
-    not faster (a plan being solved). None if the search would end first.
+    not faster (a plan being solved). None if the search would end first, or if the replay
+    fails (the search itself then meets the same error, where it counts); its warnings are
+    the search's to give, not the replay's.
     """
     try:
-        steps(_Replay(solved, running, workers, problem))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            steps(_Replay(solved, running, workers, problem))
     except _Wanted as wanted:
         return wanted.plan
+    except Exception:  # a guess of what to solve ahead: never an error of the search's
+        return None
     return None
